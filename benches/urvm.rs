@@ -176,7 +176,6 @@ fn dynamics(c: &mut Criterion) {
     let states = case_study_states(&model, 100);
     let params = DynamicsParams::for_model(&model);
     let d = UrvmDynamics::new(&model, params.clone()).unwrap();
-    let mut ws = d.workspace();
     let dist = Disturbances {
         current: [0.2, -0.1],
         vehicle_wrench: [0.0; 3],
@@ -189,7 +188,7 @@ fn dynamics(c: &mut Criterion) {
     g.bench_function("forward_dynamics", |b| {
         b.iter(|| {
             i = (i + 1) % states.len();
-            d.forward_dynamics(black_box(&states[i].0), &qd, &tau, &dist, &mut ws, &mut qdd)
+            d.forward_dynamics(black_box(&states[i].0), &qd, &tau, &dist, &mut qdd)
                 .unwrap();
             black_box(qdd[0])
         })

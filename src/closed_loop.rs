@@ -379,42 +379,40 @@ impl ClosedLoop {
             .abs();
         let info = self.info;
         let dist = self.config.disturbances;
-        match self.config.timing {
-            ControlTiming::ZeroOrderHold => self.plant.rk4_step(dt, &self.tau, &dist)?,
-            ControlTiming::Continuous => {
-                let t0 = self.plant.time();
-                let mut stage_sat = SaturationReport::NONE;
-                let ClosedLoop {
-                    plant,
-                    controller,
-                    q0,
-                    v0,
-                    q1,
-                    v1,
-                    v_prev,
-                    qs,
-                    vs,
-                    acc,
-                    ..
-                } = self;
-                let interp = Interp {
-                    h: dt,
-                    measured,
-                    q0,
-                    v0,
-                    q1,
-                    v1,
-                    v_prev,
-                };
-                plant.rk4_step_with(dt, &dist, |t, q, qd, tau| {
-                    interp.at(t - t0, qs, vs, acc);
-                    let s = controller.step(q, qd, qs, vs, acc, tau)?;
-                    stage_sat = stage_sat.union(s);
-                    Ok(())
-                })?;
-                sat = sat.union(stage_sat);
-            }
-        }
+        let timing = self.config.timing;
+        let ClosedLoop {
+            plant,
+            controller,
+            q0,
+            v0,
+            q1,
+            v1,
+            v_prev,
+            qs,
+            vs,
+            acc,
+            tau,
+            ..
+        } = self;
+        let interp = Interp {
+            h: dt,
+            measured,
+            q0,
+            v0,
+            q1,
+            v1,
+            v_prev,
+        };
+        let stage_sat = track(
+            plant,
+            controller,
+            &interp,
+            timing,
+            &dist,
+            tau,
+            (qs, vs, acc),
+        )?;
+        sat = sat.union(stage_sat);
         check_finite("plant state", self.plant.q())?;
         // Book-keeping.
         let s = &mut self.summary;
@@ -511,6 +509,50 @@ impl ClosedLoop {
             h.push_with(&st.kinematic, &qd, &vd, &extra);
         }
         Ok(h)
+    }
+}
+
+/// Advance `plant` by one step of `interp.h` under computed torque (Eq. 22)
+/// tracking the reference `interp`, with `timing`; `tau` is the command
+/// already computed at the step's start, `scratch` the reference buffers
+/// `(q_d, q'_d, q''_d)`. With [`ControlTiming::Continuous`] Eq. (22) is
+/// evaluated on the RK4 stage states (stage 1 is the step's start, whose command
+/// is `tau`); with [`ControlTiming::ZeroOrderHold`] `tau` is held. Returns the
+/// union of the stages' saturation reports. Shared by [`ClosedLoop::step`] and
+/// the FMU's dynamic loop, so that both integrate the same arithmetic.
+pub(crate) fn track(
+    plant: &mut Plant,
+    controller: &mut ComputedTorque,
+    interp: &Interp,
+    timing: ControlTiming,
+    dist: &Disturbances,
+    tau: &[f64],
+    scratch: (&mut [f64], &mut [f64], &mut [f64]),
+) -> Result<SaturationReport> {
+    let (qs, vs, acc) = scratch;
+    match timing {
+        ControlTiming::ZeroOrderHold => {
+            plant.rk4_step(interp.h, tau, dist)?;
+            Ok(SaturationReport::NONE)
+        }
+        ControlTiming::Continuous => {
+            let t0 = plant.time();
+            let mut sat = SaturationReport::NONE;
+            let mut first_stage = true;
+            plant.rk4_step_with(interp.h, dist, |t, q, qd, out| {
+                if first_stage {
+                    // The step's start: the state and reference of `tau`
+                    // (bit for bit what a new evaluation would give).
+                    first_stage = false;
+                    out.copy_from_slice(tau);
+                    return Ok(());
+                }
+                interp.at(t - t0, qs, vs, acc);
+                sat = sat.union(controller.step(q, qd, qs, vs, acc, out)?);
+                Ok(())
+            })?;
+            Ok(sat)
+        }
     }
 }
 

@@ -85,8 +85,7 @@ fn dynamics_plant_and_controller_steps_do_not_allocate() {
         d.gravity(&q, &mut a).unwrap();
         d.nonlinear_effects(&q, &qd, dist.current, &mut a).unwrap();
         d.inverse_dynamics(&q, &qd, &zero, &dist, &mut a).unwrap();
-        d.forward_dynamics(&q, &qd, &a, &dist, &mut ws, &mut b)
-            .unwrap();
+        d.forward_dynamics(&q, &qd, &a, &dist, &mut b).unwrap();
         d.kinetic_energy(&q, &qd).unwrap();
         d.generalized_momentum(&q, &qd, &mut a).unwrap();
         for _ in 0..10 {

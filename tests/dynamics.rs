@@ -228,7 +228,6 @@ fn forward_and_inverse_dynamics_are_inverse() {
     let mut worst = 0.0f64;
     for d in models() {
         let n = d.n_dof();
-        let mut ws = d.workspace();
         let (mut tau, mut qdd2) = (vec![0.0; n], vec![0.0; n]);
         for _ in 0..500 {
             let q = rng.config(n);
@@ -243,8 +242,7 @@ fn forward_and_inverse_dynamics_are_inverse() {
                 ],
             };
             d.inverse_dynamics(&q, &qd, &qdd, &dist, &mut tau).unwrap();
-            d.forward_dynamics(&q, &qd, &tau, &dist, &mut ws, &mut qdd2)
-                .unwrap();
+            d.forward_dynamics(&q, &qd, &tau, &dist, &mut qdd2).unwrap();
             for i in 0..n {
                 worst = worst.max((qdd2[i] - qdd[i]).abs());
                 assert!(
@@ -257,6 +255,57 @@ fn forward_and_inverse_dynamics_are_inverse() {
         }
     }
     eprintln!("forward(inverse(qdd)) - qdd: worst {worst:.2e} (rad/s^2, m/s^2)");
+}
+
+/// Independent evidence for the O(n) passes: the articulated-body solve of
+/// `forward_dynamics` against a dense Cholesky solve of the formed `M(q)`
+/// (checked separately against the kinetic energy), and the inertia part of the
+/// Newton-Euler pass against the product `M(q) q''`.
+#[test]
+fn articulated_body_solve_and_newton_euler_match_the_formed_mass_matrix() {
+    let mut rng = Rng::new(11);
+    let (mut worst_fd, mut worst_id) = (0.0f64, 0.0f64);
+    for d in models() {
+        let n = d.n_dof();
+        let (mut xi, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let (mut tau0, mut m) = (vec![0.0; n], DMatrix::zeros(n, n));
+        for _ in 0..300 {
+            let q = rng.config(n);
+            let qd = rng.velocity(n);
+            let dist = Disturbances {
+                current: [rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)],
+                vehicle_wrench: [rng.uniform(-500.0, 500.0), rng.uniform(-500.0, 500.0), 40.0],
+            };
+            let t: Vec<f64> = rng.vector(n, 200.0);
+            d.mass_matrix(&q, &mut m).unwrap();
+            d.nonlinear_effects(&q, &qd, dist.current, &mut xi).unwrap();
+            let mut rhs = DVector::from_fn(n, |i, _| t[i] - xi[i]);
+            for i in 0..3 {
+                rhs[i] += dist.vehicle_wrench[i];
+            }
+            let dense = m.clone().cholesky().expect("M is SPD").solve(&rhs);
+            d.forward_dynamics(&q, &qd, &t, &dist, &mut qdd).unwrap();
+            let scale = dense.amax().max(1.0);
+            for i in 0..n {
+                worst_fd = worst_fd.max((qdd[i] - dense[i]).abs() / scale);
+            }
+            // M q'' = ID(q, q', q'') - ID(q, q', 0), no disturbances.
+            let a = rng.vector(n, 3.0);
+            let z = vec![0.0; n];
+            d.inverse_dynamics(&q, &qd, &a, &Disturbances::NONE, &mut tau)
+                .unwrap();
+            d.inverse_dynamics(&q, &qd, &z, &Disturbances::NONE, &mut tau0)
+                .unwrap();
+            let ma = &m * DVector::from_column_slice(&a);
+            let scale = ma.amax().max(1.0);
+            for i in 0..n {
+                worst_id = worst_id.max((tau[i] - tau0[i] - ma[i]).abs() / scale);
+            }
+        }
+    }
+    eprintln!("ABA vs dense Cholesky: {worst_fd:.2e}; Newton-Euler M q'' vs formed M: {worst_id:.2e} (relative)");
+    assert!(worst_fd < 1e-11, "{worst_fd:e}");
+    assert!(worst_id < 1e-12, "{worst_id:e}");
 }
 
 #[test]
@@ -565,13 +614,12 @@ fn tether_wrench_at_offset_point_gives_moment() {
 #[test]
 fn external_wrench_accelerates_vehicle() {
     let d = vehicle_only(|p| *p = p.clone().without_drag());
-    let mut ws = d.workspace();
     let mut qdd = [0.0; 4];
     let dist = Disturbances {
         current: [0.0; 2],
         vehicle_wrench: [500.0, 0.0, 0.0],
     };
-    d.forward_dynamics(&[0.0; 4], &[0.0; 4], &[0.0; 4], &dist, &mut ws, &mut qdd)
+    d.forward_dynamics(&[0.0; 4], &[0.0; 4], &[0.0; 4], &dist, &mut qdd)
         .unwrap();
     let v = &d.params().vehicle;
     assert!((qdd[0] - 500.0 / (v.mass + v.added_mass[0][0])).abs() < 1e-9);
@@ -586,10 +634,9 @@ fn largest_arm_is_supported() {
     let (q, qd, qdd) = (rng.config(n), rng.velocity(n), rng.vector(n, 1.0));
     let mut tau = vec![0.0; n];
     let mut back = vec![0.0; n];
-    let mut ws = d.workspace();
     d.inverse_dynamics(&q, &qd, &qdd, &Disturbances::NONE, &mut tau)
         .unwrap();
-    d.forward_dynamics(&q, &qd, &tau, &Disturbances::NONE, &mut ws, &mut back)
+    d.forward_dynamics(&q, &qd, &tau, &Disturbances::NONE, &mut back)
         .unwrap();
     for i in 0..n {
         assert!(
@@ -704,30 +751,15 @@ fn bad_parameters_are_refused() {
 #[test]
 fn bad_inputs_are_refused() {
     let d = case_study();
-    let mut ws = d.workspace();
     let mut out = vec![0.0; 6];
     let q = d.model().paper_initial_state();
     let mut bad = q.clone();
     bad[3] = f64::NAN;
     assert!(d
-        .forward_dynamics(
-            &bad,
-            &[0.0; 6],
-            &[0.0; 6],
-            &Disturbances::NONE,
-            &mut ws,
-            &mut out
-        )
+        .forward_dynamics(&bad, &[0.0; 6], &[0.0; 6], &Disturbances::NONE, &mut out)
         .is_err());
     assert!(d
-        .forward_dynamics(
-            &q,
-            &[0.0; 5],
-            &[0.0; 6],
-            &Disturbances::NONE,
-            &mut ws,
-            &mut out
-        )
+        .forward_dynamics(&q, &[0.0; 5], &[0.0; 6], &Disturbances::NONE, &mut out)
         .is_err());
     assert!(d
         .inverse_dynamics(
@@ -742,15 +774,9 @@ fn bad_inputs_are_refused() {
         )
         .is_err());
     let mut small = DynamicsWorkspace::new(4);
+    let mut c = DMatrix::zeros(6, 6);
     assert!(d
-        .forward_dynamics(
-            &q,
-            &[0.0; 6],
-            &[0.0; 6],
-            &Disturbances::NONE,
-            &mut small,
-            &mut out
-        )
+        .coriolis_matrix(&q, &[0.0; 6], &mut small, &mut c)
         .is_err());
     let mut m = DMatrix::zeros(5, 6);
     assert!(d.mass_matrix(&q, &mut m).is_err());

@@ -55,12 +55,20 @@
 //! the impulse of the entrained water, not the rigid momentum alone; the energy
 //! `1/2 q'^T M q'` (+ `U(q)`) is conserved too.
 //!
+//! # Algorithms
+//! Inverse dynamics and the force terms are one recursive Newton-Euler pass
+//! (outward velocities and accelerations, inward wrenches), O(n). Forward
+//! dynamics is that pass for the right-hand side plus the articulated-body
+//! recursion for `M^-1` (Featherstone's ABA at zero velocity, the vehicle as a
+//! 3-DOF planar base), O(n), sharing one set of body poses; `M` itself is formed
+//! only when asked for ([`UrvmDynamics::mass_matrix`]), and the tests check both
+//! passes against it.
+//!
 //! # Allocation
 //! [`UrvmDynamics`] is immutable; scratch lives in stack arrays (at most
 //! [`MAX_LINKS`] links) or in a [`DynamicsWorkspace`] sized at construction.
 //! No evaluation allocates.
 
-mod linalg;
 pub mod params;
 pub mod plant;
 pub mod saturation;
@@ -152,6 +160,10 @@ struct Body {
     cob: [f64; 2],
     /// Distance along body x from this body's origin to the next joint (m).
     lever: f64,
+    /// Net weight factor `m - rho V` (kg) and its first moment
+    /// `m c_m - rho V c_b` about the frame origin (kg m, body frame).
+    net_mass: f64,
+    net_moment: [f64; 2],
 }
 
 /// Poses of all body frames for one `q`, on the stack.
@@ -194,22 +206,12 @@ impl ChainPose {
     }
 }
 
-/// Add the generalised force of a WORLD-frame force `f` at WORLD point `p` on
-/// body `b`, times `sign`, to `out`: `out += sign * J_p^T f`.
-fn add_point_force(
-    pose: &ChainPose,
-    b: usize,
-    p: [f64; 2],
-    f: [f64; 2],
-    sign: f64,
-    out: &mut [f64],
-) {
-    out[0] += sign * f[0];
-    out[1] += sign * f[1];
-    for lj in 0..=b {
-        let o = pose.origin[lj];
-        let d = [p[0] - o[0], p[1] - o[1]];
-        out[VEHICLE_DOF - 1 + lj] += sign * (d[0] * f[1] - d[1] * f[0]);
+/// The error of a mass matrix that is not numerically positive definite,
+/// found at coordinate `pivot` with the value `d` (the vehicle's block:
+/// pivot 0 and the determinant of its articulated inertia).
+fn not_positive_definite(pivot: usize, d: f64) -> Error {
+    Error::Numerical {
+        what: format!("mass matrix is not positive definite (pivot {pivot} = {d:e})"),
     }
 }
 
@@ -324,12 +326,13 @@ pub struct UrvmDynamics {
     g: [f64; 2],
 }
 
-/// Preallocated scratch for [`UrvmDynamics`] (Pinocchio's `Data`): `n_dof x
-/// n_dof` matrices, sized once by [`UrvmDynamics::workspace`].
+/// Preallocated scratch for [`UrvmDynamics::coriolis_matrix`] (Pinocchio's
+/// `Data`): `n_dof x n_dof` matrices, sized once by
+/// [`UrvmDynamics::workspace`]. The O(n) evaluations (inverse and forward
+/// dynamics, the force terms) need none: their scratch is on the stack.
 #[derive(Debug, Clone)]
 pub struct DynamicsWorkspace {
     n: usize,
-    m: DMatrix<f64>,
     dm: DMatrix<f64>,
     a: DMatrix<f64>,
 }
@@ -339,16 +342,9 @@ impl DynamicsWorkspace {
     pub fn new(n_dof: usize) -> Self {
         DynamicsWorkspace {
             n: n_dof,
-            m: DMatrix::zeros(n_dof, n_dof),
             dm: DMatrix::zeros(n_dof, n_dof),
             a: DMatrix::zeros(n_dof, n_dof),
         }
-    }
-
-    /// The Cholesky factor `L` (lower triangle) of the mass matrix of the last
-    /// [`UrvmDynamics::forward_dynamics`] call.
-    pub fn mass_matrix_factor(&self) -> &DMatrix<f64> {
-        &self.m
     }
 }
 
@@ -380,6 +376,8 @@ impl UrvmDynamics {
             displaced: rho * v.displaced_volume,
             cob: v.center_of_buoyancy,
             lever: model.r(),
+            net_mass: 0.0,
+            net_moment: [0.0; 2],
         });
         for (lp, &l) in params.links.iter().zip(model.links()) {
             let (m, c) = (lp.mass, lp.center_of_mass);
@@ -430,7 +428,16 @@ impl UrvmDynamics {
                 displaced: rho * lp.displaced_volume,
                 cob: [lp.center_of_buoyancy, 0.0],
                 lever: l,
+                net_mass: 0.0,
+                net_moment: [0.0; 2],
             });
+        }
+        for b in &mut bodies {
+            b.net_mass = b.mass - b.displaced;
+            b.net_moment = [
+                b.mass * b.com[0] - b.displaced * b.cob[0],
+                b.mass * b.com[1] - b.displaced * b.cob[1],
+            ];
         }
         let g = [params.gravity[0], params.gravity[1]];
         Ok(UrvmDynamics {
@@ -664,19 +671,26 @@ impl UrvmDynamics {
 
     /// The body-by-body evaluation of Eq. (21) (recursive Newton-Euler in
     /// Kirchhoff form): `out = [M q''] + [C q'] + [D q'] + [G]`, each bracket
-    /// included by `terms`; `qdd = None` means zero.
+    /// included by `terms`; `qdd = None` means zero. O(n): a forward pass
+    /// computes each body's wrench (body frame, at its origin), a backward pass
+    /// accumulates the wrenches of the outer bodies toward the vehicle, and the
+    /// generalised force of joint `b` is the moment about joint `b` of
+    /// everything outboard of it.
     fn evaluate(
         &self,
-        q: &[f64],
+        pose: &ChainPose,
         qd: &[f64],
         qdd: Option<&[f64]>,
         current: [f64; 2],
         terms: Terms,
         out: &mut [f64],
     ) {
-        out.fill(0.0);
-        let pose = ChainPose::new(&self.bodies, q);
+        let nb = pose.nb;
         let acc = |i: usize| qdd.map_or(0.0, |a| a[i]);
+        // WORLD force on each body and moment about its frame origin, as they
+        // appear on the left of Eq. (21).
+        let mut fw = [[0.0; 2]; MAX_BODIES];
+        let mut mz = [0.0; MAX_BODIES];
         let mut vel = [qd[0], qd[1]];
         // WORLD acceleration of the frame origin: part linear in q'' and
         // velocity-product part.
@@ -684,6 +698,7 @@ impl UrvmDynamics {
         let mut acc_v = [0.0, 0.0];
         let mut w = qd[2];
         let mut wd = acc(2);
+        let gravity = terms.gravity && self.g != [0.0; 2];
         for (b, body) in self.bodies.iter().enumerate() {
             if b > 0 {
                 w += qd[VEHICLE_DOF + b - 1];
@@ -712,25 +727,17 @@ impl UrvmDynamics {
             if terms.drag {
                 f += body.drag_force(&nu_r);
             }
-            // Body wrench at the frame origin -> generalised force J_b^T f.
-            let fw = [c * f[0] - s * f[1], s * f[0] + c * f[1]];
-            out[0] += fw[0];
-            out[1] += fw[1];
-            let ob = pose.origin[b];
-            for lj in 0..=b {
-                let o = pose.origin[lj];
-                let d = [ob[0] - o[0], ob[1] - o[1]];
-                out[VEHICLE_DOF - 1 + lj] += f[2] + d[0] * fw[1] - d[1] * fw[0];
-            }
-            if terms.gravity {
-                // G = -J^T (weight) - J^T (buoyancy): weight m g at the centre of
-                // mass, buoyancy -rho V g at the centre of buoyancy.
-                let pc = pose.point(b, body.com);
-                let pb = pose.point(b, body.cob);
-                let wgt = [body.mass * self.g[0], body.mass * self.g[1]];
-                let buo = [-body.displaced * self.g[0], -body.displaced * self.g[1]];
-                add_point_force(&pose, b, pc, wgt, -1.0, out);
-                add_point_force(&pose, b, pb, buo, -1.0, out);
+            fw[b] = [c * f[0] - s * f[1], s * f[0] + c * f[1]];
+            mz[b] = f[2];
+            if gravity {
+                // G = -J^T (weight) - J^T (buoyancy): weight m g at the centre
+                // of mass, buoyancy -rho V g at the centre of buoyancy; their
+                // moment about the origin is (m c_m - rho V c_b) x R^T g.
+                let gb = rt(self.g);
+                let k = body.net_moment;
+                fw[b][0] -= body.net_mass * self.g[0];
+                fw[b][1] -= body.net_mass * self.g[1];
+                mz[b] -= k[0] * gb[1] - k[1] * gb[0];
             }
             // Propagate to the next joint along body x.
             let lev = body.lever;
@@ -738,6 +745,92 @@ impl UrvmDynamics {
             acc_a = [acc_a[0] - lev * wd * s, acc_a[1] + lev * wd * c];
             acc_v = [acc_v[0] - lev * w * w * c, acc_v[1] - lev * w * w * s];
         }
+        // Backward pass: force and moment (about o_b) of bodies b..nb-1.
+        let mut f_out = [0.0; 2];
+        let mut m_out = 0.0;
+        for b in (0..nb).rev() {
+            if b + 1 < nb {
+                let (o, o1) = (pose.origin[b], pose.origin[b + 1]);
+                m_out += (o1[0] - o[0]) * f_out[1] - (o1[1] - o[1]) * f_out[0];
+            }
+            f_out = [f_out[0] + fw[b][0], f_out[1] + fw[b][1]];
+            m_out += mz[b];
+            if b > 0 {
+                out[VEHICLE_DOF + b - 1] = m_out;
+            }
+        }
+        out[0] = f_out[0];
+        out[1] = f_out[1];
+        out[2] = m_out;
+    }
+
+    /// Solve `M(q) x = f` in place (`f` becomes `x`) by the articulated-body
+    /// recursion at zero velocity (Featherstone's ABA; the base is the
+    /// vehicle's 3-DOF planar "joint"): O(n), without forming `M`. Every pivot
+    /// is checked, so a mass matrix that is not numerically positive definite
+    /// is an error, never a silent garbage solution.
+    ///
+    /// In body frames, body `b`'s twist is `nu_b = X_b nu_{b-1} + S q'_b` with
+    /// `S = [0, 0, 1]` and, for the relative joint angle `(c, s)` and the
+    /// parent's lever `l`, `X_b = [[c, s, s l], [-s, c, c l], [0, 0, 1]]`; the
+    /// vehicle's twist is `blockdiag(R(psi)^T, 1) q'[0..3]`.
+    fn solve_mass(&self, pose: &ChainPose, f: &mut [f64]) -> Result<()> {
+        let nb = pose.nb;
+        // X_b of joint b from the absolute body angles: the relative rotation
+        // theta_b - theta_{b-1} and the parent's lever.
+        let joint = |b: usize| {
+            let (c, s) = (
+                pose.cos[b] * pose.cos[b - 1] + pose.sin[b] * pose.sin[b - 1],
+                pose.sin[b] * pose.cos[b - 1] - pose.cos[b] * pose.sin[b - 1],
+            );
+            let l = self.bodies[b - 1].lever;
+            Matrix3::new(c, s, s * l, -s, c, c * l, 0.0, 0.0, 1.0)
+        };
+        // Per joint: U = I^A S and 1/D for the forward pass; u = f_b - S^T p^A
+        // replaces f_b in place. (Only this small array is kept: the
+        // articulated inertia and bias of the chain roll from tip to base.)
+        let mut ud = [[0.0; 4]; MAX_BODIES];
+        let mut i_child = Matrix3::zeros();
+        let mut p_child = Vector3::zeros();
+        for b in (1..nb).rev() {
+            let i_a = self.bodies[b].total + i_child;
+            let u_col: Vector3<f64> = i_a.column(2).into_owned();
+            let d = u_col[2];
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(not_positive_definite(b + VEHICLE_DOF - 1, d));
+            }
+            let di = 1.0 / d;
+            let k = VEHICLE_DOF + b - 1;
+            let u = f[k] - p_child[2];
+            f[k] = u;
+            ud[b] = [u_col[0], u_col[1], u_col[2], di];
+            // I^a = I^A - U U^T / D, p^a = p^A + U u / D, moved to the parent.
+            let x = joint(b);
+            i_child = x.transpose() * (i_a - u_col * u_col.transpose() * di) * x;
+            p_child = x.transpose() * (p_child + u_col * (u * di));
+        }
+        // The vehicle: I^A_0 a_0 = blockdiag(R^T, 1) f[0..3] - p^A_0.
+        let i_0 = self.bodies[0].total + i_child;
+        let (c, s) = (pose.cos[0], pose.sin[0]);
+        let rhs = Vector3::new(c * f[0] + s * f[1], -s * f[0] + c * f[1], f[2]) - p_child;
+        let chol = i_0
+            .cholesky()
+            .ok_or_else(|| not_positive_definite(0, i_0.determinant()))?;
+        let mut a = chol.solve(&rhs);
+        f[0] = c * a[0] - s * a[1];
+        f[1] = s * a[0] + c * a[1];
+        f[2] = a[2];
+        // Forward pass: body accelerations a_b = X_b a_{b-1} + S q''_b.
+        for b in 1..nb {
+            let ap = joint(b) * a;
+            let [u0, u1, u2, di] = ud[b];
+            let k = VEHICLE_DOF + b - 1;
+            let qdd = (f[k] - (u0 * ap[0] + u1 * ap[1] + u2 * ap[2])) * di;
+            f[k] = qdd;
+            a = ap;
+            a[2] += qdd;
+        }
+        Ok(())
     }
 
     /// Coriolis and centripetal forces `C(q, q') q'` (N, N, N m, N m...), rigid
@@ -793,7 +886,8 @@ impl UrvmDynamics {
         self.check_q_qd(q, qd)?;
         check_finite("current", &current)?;
         check_len(what, self.n_dof(), out.len())?;
-        self.evaluate(q, qd, None, current, terms, out);
+        let pose = ChainPose::new(&self.bodies, q);
+        self.evaluate(&pose, qd, None, current, terms, out);
         Ok(())
     }
 
@@ -844,7 +938,8 @@ impl UrvmDynamics {
             drag: false,
             gravity: true,
         };
-        self.evaluate(q, zero, None, [0.0; 2], t, out);
+        let pose = ChainPose::new(&self.bodies, q);
+        self.evaluate(&pose, zero, None, [0.0; 2], t, out);
         Ok(())
     }
 
@@ -881,7 +976,8 @@ impl UrvmDynamics {
             drag: true,
             gravity: true,
         };
-        self.evaluate(q, qd, None, current, t, out);
+        let pose = ChainPose::new(&self.bodies, q);
+        self.evaluate(&pose, qd, None, current, t, out);
         Ok(())
     }
 
@@ -908,7 +1004,8 @@ impl UrvmDynamics {
             drag: true,
             gravity: true,
         };
-        self.evaluate(q, qd, Some(qdd), dist.current, t, tau);
+        let pose = ChainPose::new(&self.bodies, q);
+        self.evaluate(&pose, qd, Some(qdd), dist.current, t, tau);
         for (t, e) in tau.iter_mut().zip(dist.vehicle_wrench) {
             *t -= e;
         }
@@ -916,24 +1013,26 @@ impl UrvmDynamics {
     }
 
     /// Forward dynamics: `q'' = M^-1 (tau + Q_ext - C q' - D q' - G)` (Eq. 21),
-    /// `tau = [F_x, F_y, N, tau_1..]` (WORLD-frame thrust, N; N m). Forms `M`
-    /// in `ws` and solves by an in-place Cholesky factorisation; allocation-free.
+    /// `tau = [F_x, F_y, N, tau_1..]` (WORLD-frame thrust, N; N m). The
+    /// right-hand side comes from the O(n) Newton-Euler pass, the solve from
+    /// the O(n) articulated-body recursion (`M` is never formed); one set of
+    /// body poses serves both. Allocation-free. Fails if the mass matrix is
+    /// not numerically positive definite (it is for every valid
+    /// [`DynamicsParams`]).
     pub fn forward_dynamics(
         &self,
         q: &[f64],
         qd: &[f64],
         tau: &[f64],
         dist: &Disturbances,
-        ws: &mut DynamicsWorkspace,
         qdd: &mut [f64],
     ) -> Result<()> {
         self.check_q_qd(q, qd)?;
         check_len("tau", self.n_dof(), tau.len())?;
         check_finite("tau", tau)?;
         dist.check()?;
-        self.check_ws(ws)?;
         check_len("qdd", self.n_dof(), qdd.len())?;
-        self.forward_dynamics_unchecked(q, qd, tau, dist, ws, qdd)
+        self.forward_dynamics_unchecked(q, qd, tau, dist, qdd)
     }
 
     pub(crate) fn forward_dynamics_unchecked(
@@ -942,7 +1041,6 @@ impl UrvmDynamics {
         qd: &[f64],
         tau: &[f64],
         dist: &Disturbances,
-        ws: &mut DynamicsWorkspace,
         qdd: &mut [f64],
     ) -> Result<()> {
         let t = Terms {
@@ -951,7 +1049,8 @@ impl UrvmDynamics {
             drag: true,
             gravity: true,
         };
-        self.evaluate(q, qd, None, dist.current, t, qdd);
+        let pose = ChainPose::new(&self.bodies, q);
+        self.evaluate(&pose, qd, None, dist.current, t, qdd);
         for (i, a) in qdd.iter_mut().enumerate() {
             let ext = if i < VEHICLE_DOF {
                 dist.vehicle_wrench[i]
@@ -960,9 +1059,7 @@ impl UrvmDynamics {
             };
             *a = tau[i] + ext - *a;
         }
-        self.mass_matrix_unchecked(q, &mut ws.m);
-        linalg::cholesky_in_place(&mut ws.m)?;
-        linalg::cholesky_solve_in_place(&ws.m, qdd);
+        self.solve_mass(&pose, qdd)?;
         check_finite("qdd", qdd)
     }
 

@@ -1,14 +1,13 @@
 //! The simulated URVM: state `(q, q')` integrated with classical RK4 at a fixed
 //! step under a constant `tau` (zero-order hold) and [`Disturbances`].
 
-use super::{Disturbances, DynamicsWorkspace, UrvmDynamics};
+use super::{Disturbances, UrvmDynamics};
 use crate::error::{check_finite, check_len, Error, Result};
 
 /// Plant state and RK4 scratch; [`Plant::rk4_step`] does not allocate.
 #[derive(Debug, Clone)]
 pub struct Plant {
     dynamics: UrvmDynamics,
-    ws: DynamicsWorkspace,
     q: Vec<f64>,
     qd: Vec<f64>,
     time: f64,
@@ -28,7 +27,6 @@ impl Plant {
         dynamics.check_q_qd(q0, qd0)?;
         let z = || vec![0.0; n];
         Ok(Plant {
-            ws: dynamics.workspace(),
             dynamics,
             q: q0.to_vec(),
             qd: qd0.to_vec(),
@@ -94,7 +92,7 @@ impl Plant {
         qdd: &mut [f64],
     ) -> Result<()> {
         self.dynamics
-            .forward_dynamics(&self.q, &self.qd, tau, dist, &mut self.ws, qdd)
+            .forward_dynamics(&self.q, &self.qd, tau, dist, qdd)
     }
 
     /// Advance the state by one classical fourth-order Runge-Kutta step of `dt`
@@ -114,7 +112,10 @@ impl Plant {
     /// `control(t, q, qd, tau)` (time s, state, output `tau`): a
     /// continuous-time controller such as Eq. (22) evaluated on the stage
     /// states, so the closed loop is integrated to RK4 accuracy instead of
-    /// with a held input. On error the state is left unchanged.
+    /// with a held input. `control` is called exactly four times, in stage
+    /// order; the first call is at the step's start `(time, q, qd)`, so a
+    /// caller that already holds the command there may return it. On error the
+    /// state is left unchanged.
     pub fn rk4_step_with<F>(&mut self, dt: f64, dist: &Disturbances, control: F) -> Result<()>
     where
         F: FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()>,
@@ -139,14 +140,7 @@ impl Plant {
         control(self.time, &self.q, &self.qd, &mut self.tau)?;
         check_finite("tau", &self.tau)?;
         self.kq[0].copy_from_slice(&self.qd);
-        d.forward_dynamics_unchecked(
-            &self.q,
-            &self.qd,
-            &self.tau,
-            dist,
-            &mut self.ws,
-            &mut self.kv[0],
-        )?;
+        d.forward_dynamics_unchecked(&self.q, &self.qd, &self.tau, dist, &mut self.kv[0])?;
         // Stages 2-4: x_s = x + c dt k_{s-1}.
         for (stage, c) in [(1usize, 0.5), (2, 0.5), (3, 1.0)] {
             let h = c * dt;
@@ -162,7 +156,6 @@ impl Plant {
                 &self.qd_s,
                 &self.tau,
                 dist,
-                &mut self.ws,
                 &mut self.kv[stage],
             )?;
         }

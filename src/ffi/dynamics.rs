@@ -619,7 +619,7 @@ pub unsafe extern "C" fn urvm_dynamics_forward(
             let dist = read_disturbances(disturbances)?;
             check_out(qdd, qdd_len, n, "qdd")?;
             d.dynamics
-                .forward_dynamics(&d.q, &d.qd, &d.x, &dist, &mut d.ws, &mut d.out)?;
+                .forward_dynamics(&d.q, &d.qd, &d.x, &dist, &mut d.out)?;
             write_out(qdd, &d.out);
             Ok(())
         })

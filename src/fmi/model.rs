@@ -42,7 +42,7 @@
 //! `control.zero_order_hold`), which is also what `urvm simulate --dynamics`
 //! records; zero before the first step.
 
-use crate::closed_loop::{ControlTiming, Interp};
+use crate::closed_loop::{track, ControlTiming, Interp};
 use crate::control::{ComputedTorque, ComputedTorqueConfig, Gains};
 use crate::dynamics::{Disturbances, DynamicsParams, ModelScale, UrvmDynamics};
 use crate::error::{check_finite, Error, Result};
@@ -301,37 +301,38 @@ impl DynamicLoop {
             &self.acc,
             &mut self.tau,
         )?;
-        match self.timing {
-            ControlTiming::ZeroOrderHold => self.plant.rk4_step(h, &self.tau, dist)?,
-            ControlTiming::Continuous => {
-                let t0 = self.plant.time();
-                let DynamicLoop {
-                    plant,
-                    controller,
-                    q0,
-                    v0,
-                    q1,
-                    v1,
-                    qs,
-                    vs,
-                    acc,
-                    ..
-                } = self;
-                let interp = Interp {
-                    h,
-                    measured: false,
-                    q0,
-                    v0,
-                    q1,
-                    v1,
-                    v_prev: v0,
-                };
-                plant.rk4_step_with(h, dist, |t, q, qd, tau| {
-                    interp.at(t - t0, qs, vs, acc);
-                    controller.step(q, qd, qs, vs, acc, tau).map(|_| ())
-                })?;
-            }
-        }
+        let DynamicLoop {
+            plant,
+            controller,
+            timing,
+            q0,
+            v0,
+            q1,
+            v1,
+            qs,
+            vs,
+            acc,
+            tau,
+            ..
+        } = self;
+        let interp = Interp {
+            h,
+            measured: false,
+            q0,
+            v0,
+            q1,
+            v1,
+            v_prev: v0,
+        };
+        track(
+            plant,
+            controller,
+            &interp,
+            *timing,
+            dist,
+            tau,
+            (qs, vs, acc),
+        )?;
         check_finite("plant state", self.plant.q())
     }
 }
