@@ -4,7 +4,10 @@
 //! trajectory to (5, 3 sqrt 3) m). Prints, per n, the median time of forward
 //! kinematics + J_p, of the mobility index and its gradient (fast path and the
 //! 5 x 5 reference), and of one `rates` evaluation and one control step of
-//! `dexterous`, `robust-task-priority` and `dexterous-strict`.
+//! `dexterous`, `robust-task-priority` and `dexterous-strict`; and of the
+//! dynamics of Eq. (21) at the same states: inverse dynamics (Newton-Euler),
+//! forward dynamics (Newton-Euler + articulated-body solve), both O(n), and
+//! the formed mass matrix `M(q)`, O(n^2), for comparison.
 //!
 //! ```text
 //! cargo run --release --example scaling
@@ -14,6 +17,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use urvm::cli::CaseStudy;
+use urvm::dynamics::{Disturbances, DynamicsParams, UrvmDynamics};
 use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_gradient, mobility_gradient_reference, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
@@ -38,9 +42,10 @@ fn time_per_call<T>(states: &[T], mut f: impl FnMut(&T)) -> f64 {
 fn main() {
     println!(
         "| n links | n_dof | FK + J_p | rho + gradient (fast) | rho + gradient (5x5 reference) | \
-         `dexterous` rates | `dexterous` step | `robust-task-priority` step | `dexterous-strict` step |"
+         `dexterous` rates | `dexterous` step | `robust-task-priority` step | `dexterous-strict` step | \
+         inverse dynamics | forward dynamics | M(q) formed |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for n in [3usize, 6, 12, 24] {
         let model = UrvmModel::new(1.0, &vec![1.0; n]).unwrap();
         let nd = model.n_dof();
@@ -98,9 +103,35 @@ fn main() {
         let dex_rates = time_per_call(&states[1..], |(q, s)| {
             black_box(r.rates(black_box(q), s, &mut qdot).unwrap());
         });
+        let dynamics = UrvmDynamics::new(&model, DynamicsParams::for_model(&model)).unwrap();
+        let qd: Vec<f64> = (0..nd).map(|i| 0.05 * (i as f64 - 1.0)).collect();
+        let acc: Vec<f64> = (0..nd).map(|i| 0.2 - 0.03 * i as f64).collect();
+        let dist = Disturbances {
+            current: [0.2, -0.1],
+            ..Disturbances::NONE
+        };
+        let (mut tau, mut qdd) = (vec![0.0; nd], vec![0.0; nd]);
+        let id = time_per_call(&states, |(q, _)| {
+            dynamics
+                .inverse_dynamics(black_box(q), &qd, &acc, &dist, &mut tau)
+                .unwrap();
+            black_box(tau[0]);
+        });
+        let fd = time_per_call(&states, |(q, _)| {
+            dynamics
+                .forward_dynamics(black_box(q), &qd, &tau, &dist, &mut qdd)
+                .unwrap();
+            black_box(qdd[0]);
+        });
+        let mut m = nalgebra::DMatrix::zeros(nd, nd);
+        let mass = time_per_call(&states, |(q, _)| {
+            dynamics.mass_matrix(black_box(q), &mut m).unwrap();
+            black_box(m[(0, 0)]);
+        });
         println!(
             "| {n} | {nd} | {fk:.0} ns | {fast:.0} ns | {reference:.0} ns | {dex_rates:.0} ns | \
-             {dex_step:.0} ns | {rtp_step:.0} ns | {strict_step:.0} ns |"
+             {dex_step:.0} ns | {rtp_step:.0} ns | {strict_step:.0} ns | {id:.0} ns | {fd:.0} ns | \
+             {mass:.0} ns |"
         );
     }
 }

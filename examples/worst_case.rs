@@ -4,6 +4,15 @@
 //! each timed with `std::time::Instant`. Prints the median, p99, p99.9 and
 //! maximum, with the timer's own overhead measured the same way.
 //!
+//! A shared machine adds its own tail (preemption, interrupts, cache
+//! pollution by other processes) to single timings. To separate it from the
+//! algorithm's, the whole sequence of steps is run `--repeats` times (default
+//! 5), each pass from a reset resolver so that every pass computes exactly the
+//! same steps in the same order (same branch history, same data), and each
+//! step's fastest pass is kept: a preemption rarely hits the same step in
+//! every pass. That is the step's own cost in a steady stream; its spread
+//! over the inputs is the tail of the algorithm itself (iterations, branches).
+//!
 //! ```text
 //! cargo run --release --example worst_case [-- --steps N --scheme NAME]
 //! ```
@@ -65,6 +74,7 @@ fn main() {
     };
     let steps: usize = arg("--steps").map_or(1_000_000, |s| s.parse().expect("--steps N"));
     let scheme: Scheme = arg("--scheme").map_or(Scheme::Dexterous, |s| s.parse().expect("scheme"));
+    let repeats: usize = arg("--repeats").map_or(5, |s| s.parse().expect("--repeats N"));
     let model = UrvmModel::default();
     let n = model.n_dof();
 
@@ -126,6 +136,7 @@ fn main() {
     for (q, s) in path.iter().take(2000) {
         black_box(r.step(q, s, 1e-3, &mut qdot).unwrap());
     }
+    r.reset();
     let wall = Instant::now();
     for (i, t) in t_path.iter_mut().enumerate() {
         let (q, s) = &path[i % path.len()];
@@ -141,10 +152,30 @@ fn main() {
         *t = a.elapsed().as_nanos() as u32;
     }
     let wall = wall.elapsed();
+    // The step's own cost: the fastest of `repeats` identical passes.
+    let mut own_path = t_path.clone();
+    let mut own_rand = t_rand.clone();
+    for _ in 1..repeats {
+        for (inputs, out) in [(&path, &mut own_path), (&random, &mut own_rand)] {
+            r.reset();
+            for (i, t) in out.iter_mut().enumerate() {
+                let (q, s) = &inputs[i % inputs.len()];
+                let a = Instant::now();
+                black_box(r.step(black_box(q), s, 1e-3, &mut qdot).unwrap());
+                *t = (*t).min(a.elapsed().as_nanos() as u32);
+            }
+        }
+    }
     let timer = stats(&mut t_timer);
     let overhead = timer[0];
     let mut all: Vec<u32> = t_path.iter().chain(&t_rand).copied().collect();
     let (sp, sr, sa) = (stats(&mut t_path), stats(&mut t_rand), stats(&mut all));
+    let mut own_all: Vec<u32> = own_path.iter().chain(&own_rand).copied().collect();
+    let (op, or, oa) = (
+        stats(&mut own_path),
+        stats(&mut own_rand),
+        stats(&mut own_all),
+    );
     println!(
         "{steps} `{scheme}` steps (begin_step + rates), 3 links, in {:.3} s; \
          times in ns with the timer's median overhead ({overhead:.0} ns) subtracted",
@@ -156,6 +187,17 @@ fn main() {
     row("along the case study", sp, overhead);
     row("random configurations", sr, overhead);
     row("all", sa, overhead);
+    row(
+        &format!("along the case study, fastest of {repeats} passes"),
+        op,
+        overhead,
+    );
+    row(
+        &format!("random configurations, fastest of {repeats} passes"),
+        or,
+        overhead,
+    );
+    row(&format!("all, fastest of {repeats} passes"), oa, overhead);
     println!(
         "| (timer alone: Instant::now() twice) | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | |",
         timer[0], timer[1], timer[2], timer[3], timer[4]
