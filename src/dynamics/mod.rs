@@ -821,9 +821,8 @@ impl UrvmDynamics {
         f[1] = s * a[0] + c * a[1];
         f[2] = a[2];
         // Forward pass: body accelerations a_b = X_b a_{b-1} + S q''_b.
-        for b in 1..nb {
+        for (b, &[u0, u1, u2, di]) in ud.iter().enumerate().take(nb).skip(1) {
             let ap = joint(b) * a;
-            let [u0, u1, u2, di] = ud[b];
             let k = VEHICLE_DOF + b - 1;
             let qdd = (f[k] - (u0 * ap[0] + u1 * ap[1] + u2 * ap[2])) * di;
             f[k] = qdd;
