@@ -539,7 +539,10 @@ pub(crate) fn track(
             let t0 = plant.time();
             let mut sat = SaturationReport::NONE;
             let mut first_stage = true;
-            plant.rk4_step_with(interp.h, dist, |t, q, qd, out| {
+            // The body poses depend on the geometry alone: shared when the
+            // estimate has the plant's (as it does when built for this plant).
+            let shared = controller.estimate().model() == plant.dynamics().model();
+            plant.rk4_step_posed(interp.h, dist, |t, q, qd, pose, out| {
                 if first_stage {
                     // The step's start: the state and reference of `tau`
                     // (bit for bit what a new evaluation would give).
@@ -548,7 +551,8 @@ pub(crate) fn track(
                     return Ok(());
                 }
                 interp.at(t - t0, qs, vs, acc);
-                sat = sat.union(controller.step(q, qd, qs, vs, acc, out)?);
+                let pose = shared.then_some(pose);
+                sat = sat.union(controller.step_with(pose, q, qd, qs, vs, acc, out)?);
                 Ok(())
             })?;
             Ok(sat)

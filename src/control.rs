@@ -16,7 +16,8 @@
 //! continuously.
 
 use crate::dynamics::{
-    ActuatorLimits, Disturbances, DynamicsParams, ModelScale, SaturationReport, UrvmDynamics,
+    ActuatorLimits, ChainPose, Disturbances, DynamicsParams, ModelScale, SaturationReport,
+    UrvmDynamics,
 };
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::UrvmModel;
@@ -199,6 +200,22 @@ impl ComputedTorque {
         qdd_d: &[f64],
         tau: &mut [f64],
     ) -> Result<SaturationReport> {
+        self.step_with(None, q, qd, q_d, qd_d, qdd_d, tau)
+    }
+
+    /// [`Self::step`] with the body poses of `q` when the caller (the plant,
+    /// whose geometry the estimate shares) has them.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn step_with(
+        &mut self,
+        pose: Option<&ChainPose>,
+        q: &[f64],
+        qd: &[f64],
+        q_d: &[f64],
+        qd_d: &[f64],
+        qdd_d: &[f64],
+        tau: &mut [f64],
+    ) -> Result<SaturationReport> {
         let n = self.kc.len();
         check_len("q_d", n, q_d.len())?;
         check_len("qd_d", n, qd_d.len())?;
@@ -212,8 +229,14 @@ impl ComputedTorque {
             self.accel[i] =
                 qdd_d[i] + self.kv[i] * (qd_d[i] - qd[i]) + self.kc[i] * (q_d[i] - q[i]);
         }
-        self.estimate
-            .inverse_dynamics(q, qd, &self.accel, &self.disturbance_estimate, tau)?;
+        self.estimate.inverse_dynamics_with(
+            pose,
+            q,
+            qd,
+            &self.accel,
+            &self.disturbance_estimate,
+            tau,
+        )?;
         self.demand.copy_from_slice(tau);
         if self.saturate {
             self.limits.saturate(q[2], tau)

@@ -166,8 +166,11 @@ struct Body {
     net_moment: [f64; 2],
 }
 
-/// Poses of all body frames for one `q`, on the stack.
-struct ChainPose {
+/// Poses of all body frames for one `q`, on the stack. They depend on the
+/// geometry alone ([`UrvmModel`]), so a controller whose model estimate has
+/// the plant's geometry may share them with the plant at the same state
+/// ([`UrvmDynamics::pose`]).
+pub(crate) struct ChainPose {
     nb: usize,
     cos: [f64; MAX_BODIES],
     sin: [f64; MAX_BODIES],
@@ -992,6 +995,26 @@ impl UrvmDynamics {
         dist: &Disturbances,
         tau: &mut [f64],
     ) -> Result<()> {
+        self.inverse_dynamics_with(None, q, qd, qdd, dist, tau)
+    }
+
+    /// The body poses of `q` (unchecked: the evaluations that take them check
+    /// `q`).
+    pub(crate) fn pose(&self, q: &[f64]) -> ChainPose {
+        ChainPose::new(&self.bodies, q)
+    }
+
+    /// [`Self::inverse_dynamics`], with the poses of `q` if the caller has
+    /// them (from a model of the same geometry).
+    pub(crate) fn inverse_dynamics_with(
+        &self,
+        pose: Option<&ChainPose>,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dist: &Disturbances,
+        tau: &mut [f64],
+    ) -> Result<()> {
         self.check_q_qd(q, qd)?;
         check_len("qdd", self.n_dof(), qdd.len())?;
         check_finite("qdd", qdd)?;
@@ -1003,8 +1026,15 @@ impl UrvmDynamics {
             drag: true,
             gravity: true,
         };
-        let pose = ChainPose::new(&self.bodies, q);
-        self.evaluate(&pose, qd, Some(qdd), dist.current, t, tau);
+        let own;
+        let pose = match pose {
+            Some(p) => p,
+            None => {
+                own = ChainPose::new(&self.bodies, q);
+                &own
+            }
+        };
+        self.evaluate(pose, qd, Some(qdd), dist.current, t, tau);
         for (t, e) in tau.iter_mut().zip(dist.vehicle_wrench) {
             *t -= e;
         }
@@ -1031,12 +1061,14 @@ impl UrvmDynamics {
         check_finite("tau", tau)?;
         dist.check()?;
         check_len("qdd", self.n_dof(), qdd.len())?;
-        self.forward_dynamics_unchecked(q, qd, tau, dist, qdd)
+        self.forward_dynamics_unchecked(&ChainPose::new(&self.bodies, q), qd, tau, dist, qdd)
     }
 
+    /// [`Self::forward_dynamics`] without the checks, at the poses of a `q`
+    /// known to be valid.
     pub(crate) fn forward_dynamics_unchecked(
         &self,
-        q: &[f64],
+        pose: &ChainPose,
         qd: &[f64],
         tau: &[f64],
         dist: &Disturbances,
@@ -1048,8 +1080,7 @@ impl UrvmDynamics {
             drag: true,
             gravity: true,
         };
-        let pose = ChainPose::new(&self.bodies, q);
-        self.evaluate(&pose, qd, None, dist.current, t, qdd);
+        self.evaluate(pose, qd, None, dist.current, t, qdd);
         for (i, a) in qdd.iter_mut().enumerate() {
             let ext = if i < VEHICLE_DOF {
                 dist.vehicle_wrench[i]
@@ -1058,7 +1089,7 @@ impl UrvmDynamics {
             };
             *a = tau[i] + ext - *a;
         }
-        self.solve_mass(&pose, qdd)?;
+        self.solve_mass(pose, qdd)?;
         check_finite("qdd", qdd)
     }
 

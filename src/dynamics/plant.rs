@@ -1,7 +1,7 @@
 //! The simulated URVM: state `(q, q')` integrated with classical RK4 at a fixed
 //! step under a constant `tau` (zero-order hold) and [`Disturbances`].
 
-use super::{Disturbances, UrvmDynamics};
+use super::{ChainPose, Disturbances, UrvmDynamics};
 use crate::error::{check_finite, check_len, Error, Result};
 
 /// Plant state and RK4 scratch; [`Plant::rk4_step`] does not allocate.
@@ -102,7 +102,7 @@ impl Plant {
     pub fn rk4_step(&mut self, dt: f64, tau: &[f64], dist: &Disturbances) -> Result<()> {
         check_len("tau", self.q.len(), tau.len())?;
         check_finite("tau", tau)?;
-        self.rk4_core(dt, dist, |_, _, _, t| {
+        self.rk4_core(dt, dist, |_, _, _, _, t| {
             t.copy_from_slice(tau);
             Ok(())
         })
@@ -120,12 +120,27 @@ impl Plant {
     where
         F: FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()>,
     {
+        let mut control = control;
+        self.rk4_core(dt, dist, |t, q, qd, _, tau| control(t, q, qd, tau))
+    }
+
+    /// [`Self::rk4_step_with`] for a controller that shares the plant's body
+    /// poses at each stage state (its model has the plant's geometry).
+    pub(crate) fn rk4_step_posed<F>(
+        &mut self,
+        dt: f64,
+        dist: &Disturbances,
+        control: F,
+    ) -> Result<()>
+    where
+        F: FnMut(f64, &[f64], &[f64], &ChainPose, &mut [f64]) -> Result<()>,
+    {
         self.rk4_core(dt, dist, control)
     }
 
     fn rk4_core<F>(&mut self, dt: f64, dist: &Disturbances, mut control: F) -> Result<()>
     where
-        F: FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()>,
+        F: FnMut(f64, &[f64], &[f64], &ChainPose, &mut [f64]) -> Result<()>,
     {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::invalid(
@@ -137,10 +152,11 @@ impl Plant {
         let n = self.q.len();
         let d = &self.dynamics;
         // Stage 1.
-        control(self.time, &self.q, &self.qd, &mut self.tau)?;
+        let pose = d.pose(&self.q);
+        control(self.time, &self.q, &self.qd, &pose, &mut self.tau)?;
         check_finite("tau", &self.tau)?;
         self.kq[0].copy_from_slice(&self.qd);
-        d.forward_dynamics_unchecked(&self.q, &self.qd, &self.tau, dist, &mut self.kv[0])?;
+        d.forward_dynamics_unchecked(&pose, &self.qd, &self.tau, dist, &mut self.kv[0])?;
         // Stages 2-4: x_s = x + c dt k_{s-1}.
         for (stage, c) in [(1usize, 0.5), (2, 0.5), (3, 1.0)] {
             let h = c * dt;
@@ -148,16 +164,11 @@ impl Plant {
                 self.q_s[i] = self.q[i] + h * self.kq[stage - 1][i];
                 self.qd_s[i] = self.qd[i] + h * self.kv[stage - 1][i];
             }
-            control(self.time + h, &self.q_s, &self.qd_s, &mut self.tau)?;
+            let pose = d.pose(&self.q_s);
+            control(self.time + h, &self.q_s, &self.qd_s, &pose, &mut self.tau)?;
             check_finite("tau", &self.tau)?;
             self.kq[stage].copy_from_slice(&self.qd_s);
-            d.forward_dynamics_unchecked(
-                &self.q_s,
-                &self.qd_s,
-                &self.tau,
-                dist,
-                &mut self.kv[stage],
-            )?;
+            d.forward_dynamics_unchecked(&pose, &self.qd_s, &self.tau, dist, &mut self.kv[stage])?;
         }
         let h6 = dt / 6.0;
         for i in 0..n {
