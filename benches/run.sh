@@ -3,7 +3,8 @@
 #   bash benches/run.sh            # everything (about 5 minutes)
 #   bash benches/run.sh --quick    # a smoke run: short criterion, 100,000 worst-case steps
 # Prints the machine, the criterion table (median, CI, spread), the worst-case
-# step times, the scaling table and the side-by-side numpy comparison.
+# step times, the scaling table, the FMU's fmi2DoStep against the Rust loops
+# and the side-by-side numpy comparison.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
@@ -34,6 +35,9 @@ echo "## worst case"
 echo
 echo "## scaling"
 ./target/release/examples/scaling
+echo
+echo "## FMU: fmi2DoStep through the exported C functions, and the same loops in Rust"
+./target/release/examples/timing --dynamic --fmi
 echo
 echo "## numpy baseline, side by side"
 # numpy at its best on this CPU: the OpenBLAS overrides of this environment are

@@ -7,7 +7,7 @@
 //! as in the stages of an RK4 step, never a cache hit.
 
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use urvm::cli::CaseStudy;
@@ -18,6 +18,10 @@ use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_gradient, mobility_index, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
 use urvm::{Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
+
+#[path = "../tests/common/fmu_host.rs"]
+mod fmu_host;
+use fmu_host::{Fmu, Setup};
 
 /// States and references along the case study for `model` (every `stride` steps).
 fn case_study_states(model: &UrvmModel, stride: usize) -> Vec<(Vec<f64>, TaskSample)> {
@@ -255,9 +259,75 @@ fn dynamics(c: &mut Criterion) {
     g.finish();
 }
 
+/// Steps of 1 ms from an initialization to the next `fmi2Reset` in the `fmi`
+/// benchmarks: the case study's 12 s stop time, less a margin.
+const FMI_RUN_STEPS: usize = 11_900;
+
+/// `iters` calls of `step` on `fmu`, timed, in runs from time 0 to 11.9 s:
+/// at the end of a run the instance is reset and initialized again, untimed
+/// (the clock is read around each run only, never around one step).
+fn fmi_timed_steps(fmu: &mut Fmu, iters: u64, mut step: impl FnMut(&mut Fmu)) -> Duration {
+    let mut total = Duration::ZERO;
+    let mut left = iters;
+    while left > 0 {
+        if fmu.steps() >= FMI_RUN_STEPS {
+            fmu.reset();
+        }
+        let n = left.min((FMI_RUN_STEPS - fmu.steps()) as u64);
+        let t = Instant::now();
+        for _ in 0..n {
+            step(fmu);
+        }
+        total += t.elapsed();
+        left -= n;
+    }
+    total
+}
+
+/// One `fmi2DoStep` of 1 ms through the FMU's exported C functions, as a host
+/// calls them (`tests/common/fmu_host.rs`: `fmi2Instantiate`,
+/// `fmi2SetupExperiment`, `fmi2EnterInitializationMode`,
+/// `fmi2ExitInitializationMode`, then `fmi2DoStep(c, t, 0.001, fmi2True)`
+/// along the case study, every status checked): `dynamic` is the FMU's default
+/// (the loop of Fig. 3 with the plant), `kinematic` has `dynamics = false` (set
+/// with `fmi2SetBoolean` before the initialization). `do_step_1ms_with_io`
+/// adds what a host does at every step: `fmi2SetReal` of the pilot's goal
+/// `cmd.*` (the case study's trajectory, with `external_reference = true`)
+/// and `fmi2GetReal` of every Real output.
+fn fmi(c: &mut Criterion) {
+    if !fmu_host::supported() {
+        eprintln!("fmi: skipped (the FMU host's logger is not written for this platform)");
+        return;
+    }
+    let mut g = c.benchmark_group("fmi");
+    for (name, setup) in [
+        ("do_step_1ms/dynamic", Setup::DYNAMIC),
+        ("do_step_1ms/kinematic", Setup::KINEMATIC),
+    ] {
+        let mut fmu = Fmu::new(setup);
+        g.bench_function(name, |b| {
+            b.iter_custom(|iters| fmi_timed_steps(&mut fmu, iters, Fmu::do_step))
+        });
+    }
+    let commands = fmu_host::pilot_commands(FMI_RUN_STEPS);
+    let mut fmu = Fmu::new(Setup::DYNAMIC_PILOT);
+    let mut outputs = vec![0.0; fmu.n_outputs()];
+    g.bench_function("do_step_1ms_with_io/dynamic", |b| {
+        b.iter_custom(|iters| {
+            fmi_timed_steps(&mut fmu, iters, |fmu| {
+                fmu.set_command(&commands[fmu.steps()]);
+                fmu.do_step();
+                fmu.get_outputs(&mut outputs);
+                black_box(&mut outputs);
+            })
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = config();
-    targets = kinematics, schemes, scaling, case_study, dynamics
+    targets = kinematics, schemes, scaling, case_study, dynamics, fmi
 }
 criterion_main!(benches);

@@ -3,7 +3,7 @@
 //! per-step evaluations of the dynamics, the plant and the controller, and
 //! `begin_step` + `rates` of every scheme, `Resolver::step`,
 //! `KinematicLoop::step` and the mobility index and gradient, once the objects
-//! exist.
+//! exist, and `fmi2DoStep` through the FMU's exported C functions.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -16,6 +16,9 @@ use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_gradient, mobility_index, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
 use urvm::{Integrator, KinematicLoop, Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
+
+#[path = "common/fmu_host.rs"]
+mod fmu_host;
 
 struct Counting;
 
@@ -215,4 +218,49 @@ fn mobility_index_and_gradient_do_not_allocate() {
         });
         assert_eq!(count, 0, "{n} links: {count} allocations");
     }
+}
+
+/// `fmi2DoStep` of 1 ms, as a host calls it, over the whole case study (the
+/// singularity avoidance switching on and off, the trajectory ending and the
+/// hold), with the dynamics and without, also after an `fmi2Reset`: no heap
+/// allocation once the instance is initialized.
+#[test]
+fn fmi2_do_step_does_not_allocate() {
+    use fmu_host::{Fmu, Setup, CASE_STUDY_STEPS};
+    use urvm::fmi::types::Status;
+    if !fmu_host::supported() {
+        eprintln!("skipped: the FMU host's logger is not written for this platform");
+        return;
+    }
+    for setup in [Setup::DYNAMIC, Setup::KINEMATIC] {
+        let mut fmu = Fmu::new(setup);
+        // The logger receives the FMU's message (its C-variadic trampoline
+        // works), and the refused call changes nothing.
+        let calls = fmu_host::log_calls();
+        assert_eq!(fmu.try_do_step_from(0.5), Status::Error.raw());
+        assert_eq!(fmu_host::log_calls(), calls + 1);
+        let msg = fmu_host::last_message();
+        assert!(
+            msg.contains("fmi2DoStep: currentCommunicationPoint = 0.5 is not the FMU's time 0"),
+            "{msg}"
+        );
+        for round in 0..2 {
+            // The first step builds nothing, but a warm-up costs nothing.
+            fmu.do_step();
+            let count = allocations(|| {
+                for _ in 1..CASE_STUDY_STEPS {
+                    fmu.do_step();
+                }
+            });
+            assert_eq!(
+                count,
+                0,
+                "{setup:?}, run {round}: {count} allocations in {} fmi2DoStep",
+                CASE_STUDY_STEPS - 1
+            );
+            fmu.reset();
+        }
+    }
+    // Nothing else was logged.
+    assert_eq!(fmu_host::log_calls(), 2, "{}", fmu_host::last_message());
 }
