@@ -264,3 +264,49 @@ fn fmi2_do_step_does_not_allocate() {
     // Nothing else was logged.
     assert_eq!(fmu_host::log_calls(), 2, "{}", fmu_host::last_message());
 }
+
+/// What a host does every step: `fmi2SetReal` of the pilot's command,
+/// `fmi2DoStep`, `fmi2GetReal` of every output: no heap allocation. (Retuning
+/// a parameter while stepping, e.g. `resolver.lambda`, rebuilds the resolver
+/// and does allocate; it is not part of the control step. It is exercised
+/// here between the counted stretches so that the count covers the steps
+/// after a retune too.)
+#[test]
+fn fmi2_host_loop_with_inputs_and_outputs_does_not_allocate() {
+    use fmu_host::{pilot_commands, Fmu, Setup, CASE_STUDY_STEPS};
+    use urvm::fmi::functions::fmi2SetReal;
+    use urvm::fmi::variables::table;
+    if !fmu_host::supported() {
+        eprintln!("skipped: the FMU host's logger is not written for this platform");
+        return;
+    }
+    let lambda = table().by_name("resolver.lambda").expect("lambda").vr;
+    let cmds = pilot_commands(CASE_STUDY_STEPS);
+    for setup in [Setup::DYNAMIC_PILOT, Setup::KINEMATIC] {
+        let mut fmu = Fmu::new(setup);
+        let mut out = vec![0.0; fmu.n_outputs()];
+        fmu.set_command(&cmds[0]);
+        fmu.do_step();
+        fmu.get_outputs(&mut out);
+        for (stretch, chunk) in cmds[1..].chunks(1000).enumerate() {
+            let count = allocations(|| {
+                for cmd in chunk {
+                    fmu.set_command(cmd);
+                    fmu.do_step();
+                    fmu.get_outputs(&mut out);
+                }
+            });
+            assert!(out.iter().all(|v| v.is_finite()));
+            assert_eq!(
+                count,
+                0,
+                "{setup:?}, stretch {stretch}: {count} allocations in {} host steps",
+                chunk.len()
+            );
+            let x = [1.0 + stretch as f64 * 0.01];
+            // SAFETY: a live instance; one value reference, one value.
+            let s = unsafe { fmi2SetReal(fmu.component(), &lambda, 1, x.as_ptr()) };
+            assert_eq!(s, urvm::fmi::types::Status::Ok.raw());
+        }
+    }
+}

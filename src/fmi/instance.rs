@@ -126,6 +126,10 @@ pub struct Instance {
     enabled: [bool; LOG_CATEGORIES.len()],
     state: MachineState,
     values: Values,
+    /// The values before an `fmi2Set*` that retunes parameters while stepping
+    /// (restored if the retuned model is refused); kept so that no set
+    /// allocates.
+    rollback: Values,
     model: Option<FmuModel>,
     outputs_fresh: bool,
     start_time: f64,
@@ -146,6 +150,7 @@ impl Instance {
             enabled: [logging_on; LOG_CATEGORIES.len()],
             state: MachineState::Instantiated,
             values: table().start_values(),
+            rollback: table().start_values(),
             model: None,
             outputs_fresh: false,
             start_time: 0.0,
@@ -422,16 +427,15 @@ impl Instance {
         if vrs.is_empty() {
             return Status::Ok;
         }
-        let mut idx = Vec::with_capacity(vrs.len());
+        // Two passes over `vrs` (check, then read) instead of a list of
+        // indices: reading values must not allocate.
+        let mut reads_outputs = false;
         for &r in vrs {
             match self.lookup(function, r, types) {
-                Ok(i) => idx.push(i),
+                Ok(i) => reads_outputs |= table().variables()[i].causality == Causality::Output,
                 Err(s) => return s,
             }
         }
-        let reads_outputs = idx
-            .iter()
-            .any(|&i| table().variables()[i].causality == Causality::Output);
         if reads_outputs
             && matches!(
                 self.state,
@@ -443,8 +447,10 @@ impl Instance {
                 return s;
             }
         }
-        for (k, &i) in idx.iter().enumerate() {
-            put(k, self.values.as_slice()[i]);
+        for (k, &r) in vrs.iter().enumerate() {
+            if let Some(i) = table().position(r) {
+                put(k, self.values.as_slice()[i]);
+            }
         }
         Status::Ok
     }
@@ -476,24 +482,28 @@ impl Instance {
         self.get_values("fmi2GetString", vrs, &[], |_, _| {})
     }
 
-    /// Set `vrs` to `vals` (as `f64`): every value is checked first, and on any
-    /// error nothing is changed.
+    /// Set `vrs` to the values `val(0..vrs.len())` (as `f64`): every value is
+    /// checked first, and on any error nothing is changed. Allocation-free.
     fn set_values(
         &mut self,
         function: &str,
         vrs: &[u32],
-        vals: &[f64],
+        val: impl Fn(usize) -> f64,
         types: &[VarType],
     ) -> Status {
         if !self.allowed(function, state::SET_REAL) {
             return Status::Error;
         }
-        self.log_call(|| format!("{function}(vr={vrs:?}, value={vals:?})"));
+        self.log_call(|| {
+            let vals: Vec<f64> = (0..vrs.len()).map(&val).collect();
+            format!("{function}(vr={vrs:?}, value={vals:?})")
+        });
         if vrs.is_empty() {
             return Status::Ok;
         }
-        let mut idx = Vec::with_capacity(vrs.len());
-        for (&r, &x) in vrs.iter().zip(vals) {
+        let mut params = false;
+        let mut inputs = false;
+        for (k, &r) in vrs.iter().enumerate() {
             let i = match self.lookup(function, r, types) {
                 Ok(i) => i,
                 Err(s) => return s,
@@ -502,29 +512,35 @@ impl Instance {
             if let Err(why) = v.settable_in(self.state) {
                 return self.error(&format!("{function}: {why}"));
             }
-            if let Err(why) = v.check_value(x) {
+            if let Err(why) = v.check_value(val(k)) {
                 return self.error(&format!("{function}: {why}; the value was not set"));
             }
-            idx.push(i);
-        }
-        let before = self.values.clone();
-        let mut params = false;
-        let mut inputs = false;
-        for (&i, &x) in idx.iter().zip(vals) {
-            self.values.as_mut_slice()[i] = x;
-            match table().variables()[i].causality {
+            match v.causality {
                 Causality::Parameter => params = true,
                 Causality::Input => inputs = true,
-                Causality::Output => unreachable!("refused above"),
+                Causality::Output => unreachable!("refused by settable_in"),
+            }
+        }
+        let retune = params && self.state == MachineState::StepComplete;
+        if retune {
+            self.rollback
+                .as_mut_slice()
+                .copy_from_slice(self.values.as_slice());
+        }
+        for (k, &r) in vrs.iter().enumerate() {
+            if let Some(i) = table().position(r) {
+                self.values.as_mut_slice()[i] = val(k);
             }
         }
         self.outputs_fresh = false;
         match self.state {
             MachineState::StepComplete => {
                 let m = self.model.as_mut().expect("a model in StepComplete");
-                if params {
+                if retune {
                     if let Err(e) = m.retune(&self.values) {
-                        self.values = before;
+                        self.values
+                            .as_mut_slice()
+                            .copy_from_slice(self.rollback.as_slice());
                         return self.error(&format!(
                             "{function}: the tuned parameters are not consistent: {e}; nothing was set"
                         ));
@@ -541,30 +557,32 @@ impl Instance {
 
     /// `fmi2SetReal`.
     pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
-        self.set_values("fmi2SetReal", vrs, vals, &[VarType::Real])
+        self.set_values("fmi2SetReal", vrs, |k| vals[k], &[VarType::Real])
     }
 
     /// `fmi2SetInteger` (Integer and Enumeration variables).
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
-        let v: Vec<f64> = vals.iter().map(|&x| x as f64).collect();
         self.set_values(
             "fmi2SetInteger",
             vrs,
-            &v,
+            |k| f64::from(vals[k]),
             &[VarType::Integer, VarType::Enumeration],
         )
     }
 
     /// `fmi2SetBoolean` (any non-zero value is true).
     pub fn set_boolean(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
-        let v: Vec<f64> = vals.iter().map(|&x| f64::from(u8::from(x != 0))).collect();
-        self.set_values("fmi2SetBoolean", vrs, &v, &[VarType::Boolean])
+        self.set_values(
+            "fmi2SetBoolean",
+            vrs,
+            |k| f64::from(u8::from(vals[k] != 0)),
+            &[VarType::Boolean],
+        )
     }
 
     /// `fmi2SetString`: there are no String variables.
     pub fn set_string(&mut self, vrs: &[u32]) -> Status {
-        let zeros = vec![0.0; vrs.len()];
-        self.set_values("fmi2SetString", vrs, &zeros, &[])
+        self.set_values("fmi2SetString", vrs, |_| 0.0, &[])
     }
 
     // ---- stepping ----
@@ -596,7 +614,11 @@ impl Instance {
                 ));
             }
         }
-        if self.refresh("fmi2DoStep") != Status::Ok {
+        // Build the model if parameters were set. The outputs at the step's
+        // start are needed only for the event message (k before the step):
+        // otherwise inputs set since the last step would have them
+        // recomputed for nothing.
+        if (self.model.is_none() || self.events_on()) && self.refresh("fmi2DoStep") != Status::Ok {
             return Status::Error;
         }
         let k_before = self.values.get(vr::K);

@@ -451,6 +451,11 @@ impl Fmu {
         check("fmi2SetReal", s, self.time());
     }
 
+    /// The instance, for calls this host does not wrap.
+    pub fn component(&self) -> fmi2Component {
+        self.c
+    }
+
     /// Number of Real outputs.
     pub fn n_outputs(&self) -> usize {
         self.vrs.outputs.len()
