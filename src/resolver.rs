@@ -147,7 +147,7 @@ pub enum StationReference {
 }
 
 /// Parameters of a [`Resolver`]. [`ResolverParams::paper`] is the Sec. 4 setting.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct ResolverParams {
     /// The scheme.
     pub scheme: Scheme,
@@ -175,6 +175,23 @@ pub struct ResolverParams {
     pub damping_max: f64,
     /// `dexterous-strict`: width `delta` of the continuous switch (1/s).
     pub switch_width: f64,
+}
+
+impl Clone for ResolverParams {
+    fn clone(&self) -> Self {
+        ResolverParams {
+            winv: self.winv.clone(),
+            ..*self
+        }
+    }
+
+    /// Reuses `self.winv`'s storage: copying parameters of the same model
+    /// (a retune) does not allocate.
+    fn clone_from(&mut self, source: &Self) {
+        let mut winv = std::mem::take(&mut self.winv);
+        winv.clone_from(&source.winv);
+        *self = ResolverParams { winv, ..*source };
+    }
 }
 
 impl ResolverParams {
@@ -422,6 +439,32 @@ impl Resolver {
             prev_pose: None,
             latch: None,
         })
+    }
+
+    /// Replace the parameters (checked as by [`Resolver::new`]), keeping the
+    /// memory ([`Resolver::memory`]): a retune during a run, e.g. of the gains
+    /// or `rho_bar`. Equivalent to a new resolver with the old memory, without
+    /// allocating. On error nothing changes.
+    pub fn set_params(&mut self, params: &ResolverParams) -> Result<()> {
+        let n = self.model.n_dof();
+        params.validate(n)?;
+        for i in 0..n {
+            self.w[i] = if params.weighted { params.winv[i] } else { 1.0 };
+        }
+        let gs = Matrix3::from_diagonal(&Vector3::new(self.w[0], self.w[1], self.w[2]));
+        self.gsi = invert_gram(
+            &gs,
+            GramInverse::Pseudo {
+                rtol: params.pinv_rtol,
+            },
+        )
+        .0;
+        self.params.clone_from(params);
+        // Cached evaluations may depend on the parameters.
+        self.kin_valid = false;
+        self.mob_at_q = None;
+        self.grad_valid = false;
+        Ok(())
     }
 
     /// The model.

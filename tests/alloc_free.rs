@@ -266,13 +266,10 @@ fn fmi2_do_step_does_not_allocate() {
 }
 
 /// What a host does every step: `fmi2SetReal` of the pilot's command,
-/// `fmi2DoStep`, `fmi2GetReal` of every output: no heap allocation. (Retuning
-/// a parameter while stepping, e.g. `resolver.lambda`, rebuilds the resolver
-/// and does allocate; it is not part of the control step. It is exercised
-/// here between the counted stretches so that the count covers the steps
-/// after a retune too.)
+/// `fmi2DoStep`, `fmi2GetReal` of every output, and a tunable parameter
+/// (`resolver.lambda`) retuned every 1000 steps: no heap allocation.
 #[test]
-fn fmi2_host_loop_with_inputs_and_outputs_does_not_allocate() {
+fn fmi2_host_loop_with_inputs_outputs_and_retuning_does_not_allocate() {
     use fmu_host::{pilot_commands, Fmu, Setup, CASE_STUDY_STEPS};
     use urvm::fmi::functions::fmi2SetReal;
     use urvm::fmi::variables::table;
@@ -288,25 +285,20 @@ fn fmi2_host_loop_with_inputs_and_outputs_does_not_allocate() {
         fmu.set_command(&cmds[0]);
         fmu.do_step();
         fmu.get_outputs(&mut out);
-        for (stretch, chunk) in cmds[1..].chunks(1000).enumerate() {
-            let count = allocations(|| {
-                for cmd in chunk {
-                    fmu.set_command(cmd);
-                    fmu.do_step();
-                    fmu.get_outputs(&mut out);
+        let count = allocations(|| {
+            for (k, cmd) in cmds.iter().enumerate().skip(1) {
+                fmu.set_command(cmd);
+                if k % 1000 == 0 {
+                    let x = [1.0 + (k / 1000) as f64 * 0.01];
+                    // SAFETY: a live instance; one value reference, one value.
+                    let s = unsafe { fmi2SetReal(fmu.component(), &lambda, 1, x.as_ptr()) };
+                    assert_eq!(s, urvm::fmi::types::Status::Ok.raw());
                 }
-            });
-            assert!(out.iter().all(|v| v.is_finite()));
-            assert_eq!(
-                count,
-                0,
-                "{setup:?}, stretch {stretch}: {count} allocations in {} host steps",
-                chunk.len()
-            );
-            let x = [1.0 + stretch as f64 * 0.01];
-            // SAFETY: a live instance; one value reference, one value.
-            let s = unsafe { fmi2SetReal(fmu.component(), &lambda, 1, x.as_ptr()) };
-            assert_eq!(s, urvm::fmi::types::Status::Ok.raw());
-        }
+                fmu.do_step();
+                fmu.get_outputs(&mut out);
+            }
+        });
+        assert!(out.iter().all(|v| v.is_finite()));
+        assert_eq!(count, 0, "{setup:?}: {count} allocations in the host loop");
     }
 }

@@ -381,3 +381,54 @@ fn case_study_defaults_are_the_papers() {
     assert_eq!((p.lambda, p.rho_bar), (10.0, 1.3));
     assert_eq!((p.kp, p.ks), ([10.0, 10.0], [10.0, 10.0, 100.0]));
 }
+
+/// A retune in place (`Resolver::set_params`) continues exactly as a new
+/// resolver with the new parameters and the old memory, for every scheme;
+/// and invalid parameters are refused without changing anything.
+#[test]
+fn set_params_continues_as_a_new_resolver_with_the_old_memory() {
+    use urvm::trajectory::TaskSample;
+    use urvm::{Resolver, ResolverParams, UrvmModel};
+    let model = UrvmModel::default();
+    let n = model.n_dof();
+    let sample = |t: f64| TaskSample {
+        position: [2.0 + 0.3 * t, 1.0 + 0.2 * t],
+        velocity: [0.3, 0.2],
+        acceleration: [0.0; 2],
+    };
+    for scheme in Scheme::ALL {
+        let mut a = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
+        let mut q = model.paper_initial_state();
+        let mut qd = vec![0.0; n];
+        for k in 0..300 {
+            a.step(&q, &sample(k as f64 * 1e-3), 1e-3, &mut qd).unwrap();
+            for i in 0..n {
+                q[i] += 1e-3 * qd[i];
+            }
+        }
+        let mut p = ResolverParams::paper(&model, scheme);
+        p.lambda = 3.0;
+        p.rho_bar = 1.6;
+        p.kp = [5.0, 7.0];
+        p.winv[4] = 0.5;
+        let mut b = Resolver::new(model.clone(), p.clone()).unwrap();
+        b.set_memory(a.memory());
+        a.set_params(&p).unwrap();
+        let mut bad = p.clone();
+        bad.lambda = f64::NAN;
+        assert!(a.set_params(&bad).is_err());
+        assert_eq!(a.params(), &p);
+        let (mut qa, mut qb) = (q.clone(), q.clone());
+        let (mut da, mut db) = (vec![0.0; n], vec![0.0; n]);
+        for k in 300..600 {
+            let s = sample(k as f64 * 1e-3);
+            a.step(&qa, &s, 1e-3, &mut da).unwrap();
+            b.step(&qb, &s, 1e-3, &mut db).unwrap();
+            assert_eq!(da, db, "{scheme}: step {k}");
+            for i in 0..n {
+                qa[i] += 1e-3 * da[i];
+                qb[i] += 1e-3 * db[i];
+            }
+        }
+    }
+}

@@ -144,12 +144,18 @@ impl Config {
 
 fn resolver_params(v: &Values, model: &UrvmModel, scheme: Scheme) -> ResolverParams {
     let mut p = ResolverParams::paper(model, scheme);
-    p.winv = v.block::<N_DOF>(vr::WINV).to_vec();
+    read_resolver_params(v, &mut p);
+    p
+}
+
+/// The resolver's parameters of the FMU's variables, written into `p` (in
+/// place: no allocation).
+fn read_resolver_params(v: &Values, p: &mut ResolverParams) {
+    p.winv.copy_from_slice(&v.block::<N_DOF>(vr::WINV));
     p.kp = v.block(vr::KP);
     p.ks = v.block(vr::KS);
     p.lambda = v.get(vr::LAMBDA);
     p.rho_bar = v.get(vr::RHO_BAR);
-    p
 }
 
 fn disturbances(v: &Values) -> Disturbances {
@@ -346,6 +352,8 @@ pub struct FmuModel {
     k: u64,
     cmd: Command,
     dist: Disturbances,
+    /// Scratch for [`FmuModel::retune`], so that a retune does not allocate.
+    retuned: ResolverParams,
 }
 
 /// The dynamic loop's part of a saved state (besides the kinematic loop's).
@@ -398,6 +406,7 @@ impl FmuModel {
             None => Plant::Kinematic(Box::new(lp)),
         };
         Ok(FmuModel {
+            retuned: cfg.params.clone(),
             cfg,
             plant,
             anchor: 0.0,
@@ -428,15 +437,16 @@ impl FmuModel {
     /// current), keeping the resolver's memory.
     pub fn retune(&mut self, v: &Values) -> Result<()> {
         self.dist = disturbances(v);
-        let params = resolver_params(v, &self.cfg.model, self.cfg.params.scheme);
-        if params == self.cfg.params {
+        self.retuned.clone_from(&self.cfg.params);
+        read_resolver_params(v, &mut self.retuned);
+        if self.retuned == self.cfg.params {
             return Ok(());
         }
-        let mut r = Resolver::new(self.cfg.model.clone(), params.clone())?;
-        let lp = self.plant.kin_mut();
-        r.set_memory(lp.resolver().memory());
-        *lp.resolver_mut() = r;
-        self.cfg.params = params;
+        self.plant
+            .kin_mut()
+            .resolver_mut()
+            .set_params(&self.retuned)?;
+        self.cfg.params.clone_from(&self.retuned);
         Ok(())
     }
 
