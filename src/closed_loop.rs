@@ -106,6 +106,9 @@ pub struct ClosedLoopStep {
     pub kinematic: StepInfo,
     /// Channels clipped by the actuator limits.
     pub saturation: SaturationReport,
+    /// End-effector position of the plant at the step's start, `FK(q)`
+    /// (m, m, rad: WORLD frame).
+    pub end_effector: [f64; 3],
     /// End-effector position error of the plant, `|x_p,d - FK(q)|` (m).
     pub ee_error: f64,
     /// Largest joint-space tracking error `max_i |q_d,i - q_i|`.
@@ -441,6 +444,7 @@ impl ClosedLoop {
         Ok(ClosedLoopStep {
             kinematic: info,
             saturation: sat,
+            end_effector: fk,
             ee_error,
             joint_error,
             power,
@@ -486,27 +490,27 @@ impl ClosedLoop {
         let mut h = History::with_extra(n_links, &Self::extra_columns(n_links));
         let steps = crate::simulation::run_steps(t_end, self.config.dt)? as usize;
         h.reserve(steps);
-        let mut extra = Vec::new();
+        // Row buffers, reused: recording does not allocate per step.
+        let n = self.q_init.len();
+        let (mut qa, mut va) = (vec![0.0; n], vec![0.0; n]);
+        let mut extra = Vec::with_capacity(3 * n + 6);
         for _ in 0..steps {
-            let qa = self.plant.q().to_vec();
-            let va = self.plant.qd().to_vec();
+            qa.copy_from_slice(self.plant.q());
+            va.copy_from_slice(self.plant.qd());
             let st = self.step()?;
-            let (qd, vd) = self.desired_at_start();
-            let (qd, vd) = (qd.to_vec(), vd.to_vec());
             extra.clear();
             extra.extend_from_slice(&qa);
             extra.extend_from_slice(&va);
             extra.extend_from_slice(&self.tau);
-            let fk = self.kin.resolver().model().forward_kinematics(&qa);
             extra.extend_from_slice(&[
-                fk[0],
-                fk[1],
+                st.end_effector[0],
+                st.end_effector[1],
                 st.ee_error,
                 st.joint_error,
                 st.power,
                 st.saturation.count() as f64,
             ]);
-            h.push_with(&st.kinematic, &qd, &vd, &extra);
+            h.push_with(&st.kinematic, &self.rec_q, &self.rec_v, &extra);
         }
         Ok(h)
     }
