@@ -63,17 +63,24 @@ pub fn sym_eigen<const M: usize>(a: &SMatrix<f64, M, M>) -> (SVector<f64, M>, SM
                 let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let s = t * c;
+                // The rotation J^T A J in its symmetric form (Golub & Van
+                // Loan, Alg. 8.5.2): the pivot is zeroed exactly, the diagonal
+                // moves by t a_pq, and only rows/columns p and q change.
+                a[(p, p)] -= t * apq;
+                a[(q, q)] += t * apq;
+                a[(p, q)] = 0.0;
+                a[(q, p)] = 0.0;
                 for k in 0..M {
+                    if k == p || k == q {
+                        continue;
+                    }
                     let akp = a[(k, p)];
                     let akq = a[(k, q)];
-                    a[(k, p)] = c * akp - s * akq;
-                    a[(k, q)] = s * akp + c * akq;
-                }
-                for k in 0..M {
-                    let apk = a[(p, k)];
-                    let aqk = a[(q, k)];
-                    a[(p, k)] = c * apk - s * aqk;
-                    a[(q, k)] = s * apk + c * aqk;
+                    let (np, nq) = (c * akp - s * akq, s * akp + c * akq);
+                    a[(k, p)] = np;
+                    a[(p, k)] = np;
+                    a[(k, q)] = nq;
+                    a[(q, k)] = nq;
                 }
                 for k in 0..M {
                     let vkp = v[(k, p)];
