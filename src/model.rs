@@ -118,12 +118,14 @@ impl UrvmModel {
     pub fn forward_kinematics(&self, q: &[f64]) -> [f64; 3] {
         debug_assert_eq!(q.len(), self.n_dof());
         let mut theta = q[2];
-        let mut x = q[0] + self.r * theta.cos();
-        let mut y = q[1] + self.r * theta.sin();
+        let (s, c) = theta.sin_cos();
+        let mut x = q[0] + self.r * c;
+        let mut y = q[1] + self.r * s;
         for (i, &l) in self.links.iter().enumerate() {
             theta += q[VEHICLE_DOF + i];
-            x += l * theta.cos();
-            y += l * theta.sin();
+            let (s, c) = theta.sin_cos();
+            x += l * c;
+            y += l * s;
         }
         [x, y, theta]
     }
