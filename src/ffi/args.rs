@@ -9,6 +9,7 @@ use std::ffi::{c_char, CStr};
 use std::mem::size_of;
 
 use super::status::{FfiError, FfiResult};
+use super::URVM_MAX_LINKS;
 use crate::error::{check_finite, check_len, Error};
 
 /// Check that `ptr` is non-NULL and suitably aligned for `T`.
@@ -117,7 +118,15 @@ pub(crate) unsafe trait Versioned: Copy {
     fn set_struct_size(&mut self, size: u32);
 }
 
-fn check_size<T: Versioned>(got: u32) -> FfiResult<usize> {
+/// The `struct_size` of the caller's struct `ptr`, checked to be one this
+/// library knows.
+///
+/// # Safety
+/// `ptr` must be NULL or valid for reading a `u32`.
+unsafe fn struct_size<T: Versioned>(ptr: *const T, what: &'static str) -> FfiResult<usize> {
+    check_ptr(ptr, what)?;
+    // SAFETY: every version starts with the u32 struct_size.
+    let got = unsafe { (ptr as *const u32).read() };
     let g = got as usize;
     if T::KNOWN_SIZES.contains(&g) {
         Ok(g)
@@ -140,16 +149,64 @@ pub(crate) unsafe fn read_versioned<T: Versioned>(
     what: &'static str,
     defaults: T,
 ) -> FfiResult<T> {
-    check_ptr(ptr, what)?;
-    // SAFETY: every version starts with the u32 struct_size.
-    let got = unsafe { (ptr as *const u32).read() };
-    let n = check_size::<T>(got)?;
+    let n = unsafe { struct_size(ptr, what)? };
     let mut out = defaults;
     // SAFETY: n <= size_of::<T>() and the caller's struct has n bytes; T is
     // plain data, valid for any bytes.
     unsafe { std::ptr::copy_nonoverlapping(ptr as *const u8, &mut out as *mut T as *mut u8, n) };
     out.set_struct_size(size_of::<T>() as u32);
     Ok(out)
+}
+
+/// A caller's versioned output struct whose `struct_size` has been checked, to
+/// be written once the call has succeeded (or NULL, for an optional one).
+pub(crate) struct VersionedOut<T> {
+    ptr: *mut T,
+    size: usize,
+}
+
+impl<T: Versioned> VersionedOut<T> {
+    /// Check a required output struct's `struct_size` (set by the caller).
+    ///
+    /// # Safety
+    /// `ptr` must be NULL or valid for reading a `u32`.
+    pub(crate) unsafe fn new(ptr: *mut T, what: &'static str) -> FfiResult<Self> {
+        let size = unsafe { struct_size(ptr as *const T, what)? };
+        Ok(VersionedOut { ptr, size })
+    }
+
+    /// As [`Self::new`] for an output struct that may be NULL (then nothing is
+    /// written).
+    ///
+    /// # Safety
+    /// As [`Self::new`].
+    pub(crate) unsafe fn optional(ptr: *mut T, what: &'static str) -> FfiResult<Self> {
+        if ptr.is_null() {
+            Ok(VersionedOut { ptr, size: 0 })
+        } else {
+            unsafe { Self::new(ptr, what) }
+        }
+    }
+
+    /// Write the first `struct_size` bytes of `value`, with the caller's
+    /// `struct_size` kept; nothing for an optional struct that was NULL.
+    ///
+    /// # Safety
+    /// The struct checked by [`Self::new`] is still valid for writing.
+    pub(crate) unsafe fn write(self, mut value: T) {
+        if self.ptr.is_null() {
+            return;
+        }
+        value.set_struct_size(self.size as u32);
+        // SAFETY: the caller's struct has size <= size_of::<T>() bytes.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                &value as *const T as *const u8,
+                self.ptr as *mut u8,
+                self.size,
+            )
+        };
+    }
 }
 
 /// Check a versioned output struct's `struct_size` (set by the caller) and
@@ -161,10 +218,7 @@ pub(crate) unsafe fn check_versioned_out<T: Versioned>(
     ptr: *mut T,
     what: &'static str,
 ) -> FfiResult<usize> {
-    check_ptr(ptr as *const T, what)?;
-    // SAFETY: every version starts with the u32 struct_size.
-    let got = unsafe { (ptr as *const u32).read() };
-    check_size::<T>(got)
+    unsafe { struct_size(ptr as *const T, what) }
 }
 
 /// Write a versioned output struct checked with [`check_versioned_out`] (which
@@ -176,4 +230,16 @@ pub(crate) unsafe fn write_versioned<T: Versioned>(ptr: *mut T, n: usize, mut va
     value.set_struct_size(n as u32);
     // SAFETY: the caller's struct has n <= size_of::<T>() bytes.
     unsafe { std::ptr::copy_nonoverlapping(&value as *const T as *const u8, ptr as *mut u8, n) };
+}
+
+/// Check a number of arm links: `1..=URVM_MAX_LINKS`.
+pub(crate) fn check_n_links(n_links: usize) -> FfiResult<()> {
+    if n_links == 0 || n_links > URVM_MAX_LINKS {
+        return Err(Error::invalid(
+            "n_links",
+            format!("must be in 1..={URVM_MAX_LINKS}, got {n_links}"),
+        )
+        .into());
+    }
+    Ok(())
 }

@@ -18,7 +18,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use super::status::{panic_text, FfiError, FfiResult};
+use super::args::write_value;
+use super::status::{call, panic_text, FfiError, FfiResult, UrvmStatus};
 
 /// Written over the magic number when a handle is freed.
 const FREED_MAGIC: u64 = 0xDEAD_DEAD_DEAD_DEAD;
@@ -147,6 +148,38 @@ pub(crate) unsafe fn with_mut<H: Handle, R>(
             Err(FfiError::Panic(panic_text(&*payload)))
         }
     }
+}
+
+/// The body of the entry point `function` on the handle `p`: [`with_ref`]
+/// under [`call`].
+///
+/// # Safety
+/// As [`with_ref`].
+pub(crate) unsafe fn call_ref<H: Handle>(
+    function: &'static str,
+    p: *const H,
+    what: &'static str,
+    f: impl FnOnce(&H) -> FfiResult<()>,
+) -> UrvmStatus {
+    call(function, || unsafe { with_ref(p, what, f) })
+}
+
+/// The body of a `urvm_*_create` function: set `*out` (named `what`) to NULL,
+/// then make the handle from its header and register it in `*out`. On failure
+/// `*out` stays NULL.
+///
+/// # Safety
+/// `out` must be NULL or valid for writing a pointer.
+pub(crate) unsafe fn create<H: Handle>(
+    out: *mut *mut H,
+    what: &'static str,
+    make: impl FnOnce(Header) -> FfiResult<H>,
+) -> FfiResult<()> {
+    unsafe { write_value(out, what, std::ptr::null_mut())? };
+    let h = make(Header::new(H::MAGIC))?;
+    // SAFETY: checked writable above.
+    unsafe { out.write(register(h)) };
+    Ok(())
 }
 
 /// Unregister and drop the handle `p`. NULL is accepted and does nothing (as

@@ -9,10 +9,10 @@
 use nalgebra::{DMatrix, Matrix2xX};
 
 use super::args::{
-    check_out, check_versioned_out, read_into, read_versioned, write_out, write_value,
-    write_versioned, Versioned,
+    check_n_links, check_out, read_into, read_versioned, write_out, write_value, Versioned,
+    VersionedOut,
 };
-use super::handles::{register, release, with_ref, Handle, Header};
+use super::handles::{call_ref, create, release, Handle, Header};
 use super::status::{call, FfiError, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
 use crate::error::{check_finite, Error};
@@ -63,13 +63,7 @@ impl UrvmModelParams {
 
     fn to_model(self) -> FfiResult<crate::UrvmModel> {
         let n = self.n_links as usize;
-        if n == 0 || n > URVM_MAX_LINKS {
-            return Err(Error::invalid(
-                "n_links",
-                format!("must be in 1..={URVM_MAX_LINKS}, got {n}"),
-            )
-            .into());
-        }
+        check_n_links(n)?;
         check_finite("params.r", &[self.r])?;
         check_finite("params.links", &self.links[..n])?;
         Ok(crate::UrvmModel::new(self.r, &self.links[..n])?)
@@ -125,9 +119,8 @@ impl Handle for UrvmModel {
 /// `params` must be NULL or point to a `UrvmModelParams` whose `struct_size` is set.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_model_params_default(params: *mut UrvmModelParams) -> UrvmStatus {
-    call("urvm_model_params_default", || {
-        let n = unsafe { check_versioned_out(params, "params")? };
-        unsafe { write_versioned(params, n, UrvmModelParams::paper()) };
+    call("urvm_model_params_default", || unsafe {
+        VersionedOut::new(params, "params")?.write(UrvmModelParams::paper());
         Ok(())
     })
 }
@@ -142,16 +135,14 @@ pub unsafe extern "C" fn urvm_model_create(
     params: *const UrvmModelParams,
     model_out: *mut *mut UrvmModel,
 ) -> UrvmStatus {
-    call("urvm_model_create", || {
-        unsafe { write_value(model_out, "model_out", std::ptr::null_mut())? };
-        let p = unsafe { read_versioned(params, "params", UrvmModelParams::paper())? };
-        let model = p.to_model()?;
-        let h = register(UrvmModel {
-            header: Header::new(UrvmModel::MAGIC),
-            model,
-        });
-        unsafe { model_out.write(h) };
-        Ok(())
+    call("urvm_model_create", || unsafe {
+        create(model_out, "model_out", |header| {
+            let p = read_versioned(params, "params", UrvmModelParams::paper())?;
+            Ok(UrvmModel {
+                header,
+                model: p.to_model()?,
+            })
+        })
     })
 }
 
@@ -175,11 +166,11 @@ pub unsafe extern "C" fn urvm_model_n_dof(
     model: *const UrvmModel,
     n_dof_out: *mut usize,
 ) -> UrvmStatus {
-    call("urvm_model_n_dof", || unsafe {
-        with_ref(model, "model", |m| {
+    unsafe {
+        call_ref("urvm_model_n_dof", model, "model", |m| {
             write_value(n_dof_out, "n_dof_out", m.model.n_dof())
         })
-    })
+    }
 }
 
 /// The paper's initial configuration `q0 = [0, 0, 0, pi/3, -pi/3, pi/3, ...]`
@@ -193,27 +184,37 @@ pub unsafe extern "C" fn urvm_model_initial_state(
     q: *mut f64,
     q_len: usize,
 ) -> UrvmStatus {
-    call("urvm_model_initial_state", || unsafe {
-        with_ref(model, "model", |m| {
+    unsafe {
+        call_ref("urvm_model_initial_state", model, "model", |m| {
             check_out(q, q_len, m.model.n_dof(), "q")?;
             write_out(q, &m.model.paper_initial_state());
             Ok(())
         })
-    })
+    }
 }
 
-/// Copy `q` in and update a fresh workspace; returns it with the checked `q`.
-unsafe fn kinematics_at(
-    m: &UrvmModel,
-    q: *const f64,
-    q_len: usize,
-    buf: &mut [f64; URVM_MAX_DOF],
-) -> FfiResult<Kinematics> {
+/// Copy the state `q` in (checked) and update a fresh workspace at it.
+unsafe fn kinematics_at(m: &UrvmModel, q: *const f64, q_len: usize) -> FfiResult<Kinematics> {
+    let mut buf = [0.0; URVM_MAX_DOF];
     let n = m.model.n_dof();
     unsafe { read_into(&mut buf[..n], q, q_len, "q")? };
     let mut k = Kinematics::new(&m.model);
     k.update(&m.model, &buf[..n]);
     Ok(k)
+}
+
+/// Write a matrix (at most `TASK_ROWS x URVM_MAX_DOF`) row-major to the output
+/// array `out` (checked for `rows * cols` values).
+unsafe fn write_row_major<R: nalgebra::Dim, C: nalgebra::Dim, S>(
+    out: *mut f64,
+    m: nalgebra::Matrix<f64, R, C, S>,
+) where
+    S: nalgebra::RawStorage<f64, R, C>,
+{
+    let mut rm = [0.0; TASK_ROWS * URVM_MAX_DOF];
+    let len = m.nrows() * m.ncols();
+    row_major(m, &mut rm[..len]);
+    unsafe { write_out(out, &rm[..len]) };
 }
 
 /// End-effector pose `[x_e, y_e, alpha_e]` (m, m, rad, world frame) at `q`
@@ -229,8 +230,8 @@ pub unsafe extern "C" fn urvm_forward_kinematics(
     pose: *mut f64,
     pose_len: usize,
 ) -> UrvmStatus {
-    call("urvm_forward_kinematics", || unsafe {
-        with_ref(model, "model", |m| {
+    unsafe {
+        call_ref("urvm_forward_kinematics", model, "model", |m| {
             let mut buf = [0.0; URVM_MAX_DOF];
             let n = m.model.n_dof();
             read_into(&mut buf[..n], q, q_len, "q")?;
@@ -238,7 +239,7 @@ pub unsafe extern "C" fn urvm_forward_kinematics(
             write_out(pose, &m.model.forward_kinematics(&buf[..n]));
             Ok(())
         })
-    })
+    }
 }
 
 /// Primary-task Jacobian `J_p = d[x_e, y_e]/dq` (Eq. 5, world frame), 2 x n_dof
@@ -254,18 +255,14 @@ pub unsafe extern "C" fn urvm_primary_jacobian(
     jp: *mut f64,
     jp_len: usize,
 ) -> UrvmStatus {
-    call("urvm_primary_jacobian", || unsafe {
-        with_ref(model, "model", |m| {
-            let mut buf = [0.0; URVM_MAX_DOF];
-            let k = kinematics_at(m, q, q_len, &mut buf)?;
-            let n = m.model.n_dof();
-            check_out(jp, jp_len, 2 * n, "jp")?;
-            let mut out = [0.0; 2 * URVM_MAX_DOF];
-            row_major(k.jp().rows(0, 2), &mut out[..2 * n]);
-            write_out(jp, &out[..2 * n]);
+    unsafe {
+        call_ref("urvm_primary_jacobian", model, "model", |m| {
+            let k = kinematics_at(m, q, q_len)?;
+            check_out(jp, jp_len, 2 * m.model.n_dof(), "jp")?;
+            write_row_major(jp, k.jp().rows(0, 2));
             Ok(())
         })
-    })
+    }
 }
 
 /// Collective Jacobian `J_a = [J_p; J_s]` (Sec. 3.2), 5 x n_dof row-major into
@@ -281,20 +278,17 @@ pub unsafe extern "C" fn urvm_collective_jacobian(
     ja: *mut f64,
     ja_len: usize,
 ) -> UrvmStatus {
-    call("urvm_collective_jacobian", || unsafe {
-        with_ref(model, "model", |m| {
-            let mut buf = [0.0; URVM_MAX_DOF];
-            let k = kinematics_at(m, q, q_len, &mut buf)?;
+    unsafe {
+        call_ref("urvm_collective_jacobian", model, "model", |m| {
+            let k = kinematics_at(m, q, q_len)?;
             let n = m.model.n_dof();
             check_out(ja, ja_len, TASK_ROWS * n, "ja")?;
             let mut full = nalgebra::Matrix5xX::zeros(n);
             k.ja(&mut full);
-            let mut out = [0.0; TASK_ROWS * URVM_MAX_DOF];
-            row_major(full.rows(0, TASK_ROWS), &mut out[..TASK_ROWS * n]);
-            write_out(ja, &out[..TASK_ROWS * n]);
+            write_row_major(ja, full.rows(0, TASK_ROWS));
             Ok(())
         })
-    })
+    }
 }
 
 /// `d J_p / d q_k` (2 x n_dof row-major, `out_len = 2 * n_dof`), `k < n_dof`;
@@ -311,10 +305,9 @@ pub unsafe extern "C" fn urvm_primary_jacobian_derivative(
     out: *mut f64,
     out_len: usize,
 ) -> UrvmStatus {
-    call("urvm_primary_jacobian_derivative", || unsafe {
-        with_ref(model, "model", |m| {
-            let mut buf = [0.0; URVM_MAX_DOF];
-            let kin = kinematics_at(m, q, q_len, &mut buf)?;
+    unsafe {
+        call_ref("urvm_primary_jacobian_derivative", model, "model", |m| {
+            let kin = kinematics_at(m, q, q_len)?;
             let n = m.model.n_dof();
             if k >= n {
                 return Err(Error::invalid("k", format!("must be < n_dof = {n}, got {k}")).into());
@@ -322,12 +315,10 @@ pub unsafe extern "C" fn urvm_primary_jacobian_derivative(
             check_out(out, out_len, 2 * n, "out")?;
             let mut d = Matrix2xX::zeros(n);
             kin.djp_dq(k, &mut d);
-            let mut rm = [0.0; 2 * URVM_MAX_DOF];
-            row_major(d.rows(0, 2), &mut rm[..2 * n]);
-            write_out(out, &rm[..2 * n]);
+            write_row_major(out, d.rows(0, 2));
             Ok(())
         })
-    })
+    }
 }
 
 fn mobility_struct(mob: &Mobility, kin: &Kinematics) -> UrvmMobility {
@@ -353,17 +344,16 @@ pub unsafe extern "C" fn urvm_mobility_index(
     q_len: usize,
     mobility: *mut UrvmMobility,
 ) -> UrvmStatus {
-    call("urvm_mobility_index", || unsafe {
-        with_ref(model, "model", |m| {
-            let mut buf = [0.0; URVM_MAX_DOF];
-            let kin = kinematics_at(m, q, q_len, &mut buf)?;
-            let size = check_versioned_out(mobility, "mobility")?;
+    unsafe {
+        call_ref("urvm_mobility_index", model, "model", |m| {
+            let kin = kinematics_at(m, q, q_len)?;
+            let out = VersionedOut::new(mobility, "mobility")?;
             let mut ws = MobilityWorkspace::new(m.model.n_dof());
             let mob = mobility_index(&kin, &mut ws);
-            write_versioned(mobility, size, mobility_struct(&mob, &kin));
+            out.write(mobility_struct(&mob, &kin));
             Ok(())
         })
-    })
+    }
 }
 
 /// Gradient `d rho / d q` of the mobility index (Eq. 18, in its corrected form,
@@ -381,27 +371,20 @@ pub unsafe extern "C" fn urvm_mobility_gradient(
     grad_len: usize,
     mobility: *mut UrvmMobility,
 ) -> UrvmStatus {
-    call("urvm_mobility_gradient", || unsafe {
-        with_ref(model, "model", |m| {
-            let mut buf = [0.0; URVM_MAX_DOF];
-            let kin = kinematics_at(m, q, q_len, &mut buf)?;
+    unsafe {
+        call_ref("urvm_mobility_gradient", model, "model", |m| {
+            let kin = kinematics_at(m, q, q_len)?;
             let n = m.model.n_dof();
             check_out(grad, grad_len, n, "grad")?;
-            let size = if mobility.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(mobility, "mobility")?)
-            };
+            let out = VersionedOut::optional(mobility, "mobility")?;
             let mut ws = MobilityWorkspace::new(n);
             let mut g = [0.0; URVM_MAX_DOF];
             let mob = mobility_gradient(&kin, &mut ws, &mut g[..n]);
             write_out(grad, &g[..n]);
-            if let Some(size) = size {
-                write_versioned(mobility, size, mobility_struct(&mob, &kin));
-            }
+            out.write(mobility_struct(&mob, &kin));
             Ok(())
         })
-    })
+    }
 }
 
 /// Largest `rows` or `cols` accepted by `urvm_weighted_pinv`.
