@@ -243,3 +243,50 @@ pub(crate) fn check_n_links(n_links: usize) -> FfiResult<()> {
     }
     Ok(())
 }
+
+/// The body of the `urvm_*_params_default(params, n_links)` functions: check
+/// `params` (its `struct_size`), then `n_links`, then write `defaults(n_links)`.
+///
+/// # Safety
+/// `params` must be NULL or valid for reading its own `struct_size` and
+/// writing that many bytes.
+pub(crate) unsafe fn write_params_default<T: Versioned>(
+    params: *mut T,
+    n_links: usize,
+    defaults: impl FnOnce(usize) -> FfiResult<T>,
+) -> FfiResult<()> {
+    let out = unsafe { VersionedOut::new(params, "params")? };
+    check_n_links(n_links)?;
+    unsafe { out.write(defaults(n_links)?) };
+    Ok(())
+}
+
+/// Check a time step: finite (else the error names `what`) and `> 0`.
+pub(crate) fn check_dt(what: &'static str, dt: f64) -> FfiResult<()> {
+    if !dt.is_finite() {
+        return Err(Error::NonFinite { what }.into());
+    }
+    if dt <= 0.0 {
+        return Err(Error::invalid("dt", format!("must be > 0, got {dt}")).into());
+    }
+    Ok(())
+}
+
+/// The value of a C enum field: `values[v]`, or an error naming `field` and
+/// the enum type `ty`.
+pub(crate) fn enum_value<T: Copy>(
+    field: &'static str,
+    ty: &str,
+    v: u32,
+    values: &[T],
+) -> FfiResult<T> {
+    let Some(&value) = values.get(v as usize) else {
+        let known: Vec<String> = (0..values.len()).map(|i| i.to_string()).collect();
+        return Err(Error::invalid(
+            field,
+            format!("{v} is not a {ty} value ({})", known.join(", ")),
+        )
+        .into());
+    };
+    Ok(value)
+}

@@ -164,6 +164,20 @@ pub(crate) unsafe fn call_ref<H: Handle>(
     call(function, || unsafe { with_ref(p, what, f) })
 }
 
+/// The body of the entry point `function` on the handle `p`: [`with_mut`]
+/// under [`call`].
+///
+/// # Safety
+/// As [`with_mut`].
+pub(crate) unsafe fn call_mut<H: Handle>(
+    function: &'static str,
+    p: *mut H,
+    what: &'static str,
+    f: impl FnOnce(&mut H) -> FfiResult<()>,
+) -> UrvmStatus {
+    call(function, || unsafe { with_mut(p, what, f) })
+}
+
 /// The body of a `urvm_*_create` function: set `*out` (named `what`) to NULL,
 /// then make the handle from its header and register it in `*out`. On failure
 /// `*out` stays NULL.

@@ -12,7 +12,7 @@ use super::args::{
     check_n_links, check_out, read_into, read_versioned, write_out, write_value, Versioned,
     VersionedOut,
 };
-use super::handles::{call_ref, create, release, Handle, Header};
+use super::handles::{call_ref, create, release, with_ref, Handle, Header};
 use super::status::{call, FfiError, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
 use crate::error::{check_finite, Error};
@@ -111,6 +111,14 @@ impl Handle for UrvmModel {
     fn header(&self) -> &Header {
         &self.header
     }
+}
+
+/// A copy of the geometry of the model handle `model` (the argument `model`).
+///
+/// # Safety
+/// `model` NULL or a pointer this library returned.
+pub(crate) unsafe fn copy_model(model: *const UrvmModel) -> FfiResult<crate::UrvmModel> {
+    unsafe { with_ref(model, "model", |m| Ok(m.model.clone())) }
 }
 
 /// Fill `params` with the paper's Sec. 4 geometry (`r = l_1 = l_2 = l_3 = 1 m`).

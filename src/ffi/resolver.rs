@@ -4,13 +4,13 @@
 use std::ffi::{c_char, CStr};
 
 use super::args::{
-    check_out, check_versioned_out, read_array, read_into, read_str, read_versioned, write_out,
-    write_value, write_versioned, Versioned,
+    check_dt, check_out, enum_value, read_array, read_into, read_str, read_versioned, write_out,
+    write_params_default, write_value, Versioned, VersionedOut,
 };
-use super::handles::{register, release, with_mut, with_ref, Handle, Header};
-use super::kinematics::UrvmModel;
+use super::handles::{call_mut, call_ref, create, release, Handle, Header};
+use super::kinematics::{copy_model, UrvmModel};
 use super::status::{call, FfiResult, UrvmStatus};
-use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
+use super::URVM_MAX_DOF;
 use crate::error::{check_finite, Error};
 use crate::resolver::{Diagnostics, Resolver, ResolverParams, Scheme, StationReference};
 use crate::trajectory::TaskSample;
@@ -58,6 +58,22 @@ pub enum UrvmStationMode {
 /// before the step (with it on every step, the resolver runs on the
 /// measurement instead of on its own integrated reference).
 pub const URVM_STEP_RESET_REFERENCE: u32 = 1;
+
+/// Check the `flags` of a step (`urvm_resolver_step`,
+/// `urvm_control_loop_step`); true when `URVM_STEP_RESET_REFERENCE` is set.
+pub(crate) fn reset_requested(flags: u32) -> FfiResult<bool> {
+    if flags & !URVM_STEP_RESET_REFERENCE != 0 {
+        return Err(Error::invalid("flags", format!("unknown bits in {flags:#x}")).into());
+    }
+    Ok(flags & URVM_STEP_RESET_REFERENCE != 0)
+}
+
+/// The scheme of a `UrvmScheme` value.
+fn scheme_of(v: u32) -> FfiResult<Scheme> {
+    Scheme::from_index(v).ok_or_else(|| {
+        Error::invalid("scheme", format!("{v} is not a UrvmScheme value (0..=5)")).into()
+    })
+}
 
 /// Parameters of a resolver; `urvm_resolver_params_default` gives the paper's
 /// Sec. 4 setting with the `dexterous` scheme. Versioned: set `struct_size` to
@@ -142,6 +158,20 @@ impl UrvmResolverParams {
         )))
     }
 
+    /// Read the caller's parameters `ptr` (the argument `what`; the paper's
+    /// defaults past its `struct_size`) as the crate's, for `model`.
+    ///
+    /// # Safety
+    /// As [`read_versioned`].
+    pub(crate) unsafe fn read(
+        ptr: *const Self,
+        what: &'static str,
+        model: &crate::UrvmModel,
+    ) -> FfiResult<ResolverParams> {
+        let defaults = Self::paper(model.n_links())?;
+        unsafe { read_versioned(ptr, what, defaults)? }.to_params(model)
+    }
+
     /// The crate's parameters for `model` (checked: values, lengths, enums).
     pub(crate) fn to_params(self, model: &crate::UrvmModel) -> FfiResult<ResolverParams> {
         let n = model.n_dof();
@@ -153,12 +183,7 @@ impl UrvmResolverParams {
             }
             .into());
         }
-        let scheme = Scheme::from_index(self.scheme).ok_or_else(|| {
-            Error::invalid(
-                "scheme",
-                format!("{} is not a UrvmScheme value (0..=5)", self.scheme),
-            )
-        })?;
+        let scheme = scheme_of(self.scheme)?;
         check_finite("params.winv", &self.winv[..n])?;
         let scalars = [
             self.lambda,
@@ -174,20 +199,15 @@ impl UrvmResolverParams {
             self.switch_width,
         ];
         check_finite("params (gains, thresholds, tolerances)", &scalars)?;
-        let station = match self.station_mode {
-            0 => StationReference::Previous,
-            1 => {
-                check_finite("params.station", &self.station)?;
-                StationReference::Fixed(self.station)
-            }
-            v => {
-                return Err(Error::invalid(
-                    "station_mode",
-                    format!("{v} is not a UrvmStationMode value (0, 1)"),
-                )
-                .into())
-            }
-        };
+        let modes = [UrvmStationMode::Previous, UrvmStationMode::Fixed];
+        let station =
+            match enum_value("station_mode", "UrvmStationMode", self.station_mode, &modes)? {
+                UrvmStationMode::Previous => StationReference::Previous,
+                UrvmStationMode::Fixed => {
+                    check_finite("params.station", &self.station)?;
+                    StationReference::Fixed(self.station)
+                }
+            };
         let p = ResolverParams {
             scheme,
             winv: self.winv[..n].to_vec(),
@@ -303,12 +323,7 @@ fn scheme_cname(s: Scheme) -> &'static CStr {
 #[no_mangle]
 pub unsafe extern "C" fn urvm_scheme_name(scheme: u32, name_out: *mut *const c_char) -> UrvmStatus {
     call("urvm_scheme_name", || {
-        let s = Scheme::from_index(scheme).ok_or_else(|| {
-            Error::invalid(
-                "scheme",
-                format!("{scheme} is not a UrvmScheme value (0..=5)"),
-            )
-        })?;
+        let s = scheme_of(scheme)?;
         unsafe { write_value(name_out, "name_out", scheme_cname(s).as_ptr()) }
     })
 }
@@ -341,18 +356,8 @@ pub unsafe extern "C" fn urvm_resolver_params_default(
     params: *mut UrvmResolverParams,
     n_links: usize,
 ) -> UrvmStatus {
-    call("urvm_resolver_params_default", || {
-        let size = unsafe { check_versioned_out(params, "params")? };
-        if n_links == 0 || n_links > URVM_MAX_LINKS {
-            return Err(Error::invalid(
-                "n_links",
-                format!("must be in 1..={URVM_MAX_LINKS}, got {n_links}"),
-            )
-            .into());
-        }
-        let p = UrvmResolverParams::paper(n_links)?;
-        unsafe { write_versioned(params, size, p) };
-        Ok(())
+    call("urvm_resolver_params_default", || unsafe {
+        write_params_default(params, n_links, UrvmResolverParams::paper)
     })
 }
 
@@ -368,22 +373,19 @@ pub unsafe extern "C" fn urvm_resolver_create(
     resolver_out: *mut *mut UrvmResolver,
 ) -> UrvmStatus {
     call("urvm_resolver_create", || unsafe {
-        write_value(resolver_out, "resolver_out", std::ptr::null_mut())?;
-        let m = with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        let defaults = UrvmResolverParams::paper(m.n_links())?;
-        let p = read_versioned(params, "params", defaults)?.to_params(&m)?;
-        let n = m.n_dof();
-        let resolver = Resolver::new(m, p)?;
-        let h = register(UrvmResolver {
-            header: Header::new(UrvmResolver::MAGIC),
-            resolver,
-            q: vec![0.0; n],
-            qd: vec![0.0; n],
-            qdot: vec![0.0; n],
-            has_reference: false,
-        });
-        resolver_out.write(h);
-        Ok(())
+        create(resolver_out, "resolver_out", |header| {
+            let m = copy_model(model)?;
+            let p = UrvmResolverParams::read(params, "params", &m)?;
+            let n = m.n_dof();
+            Ok(UrvmResolver {
+                header,
+                resolver: Resolver::new(m, p)?,
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
+                qdot: vec![0.0; n],
+                has_reference: false,
+            })
+        })
     })
 }
 
@@ -404,13 +406,13 @@ pub unsafe extern "C" fn urvm_resolver_free(resolver: *mut UrvmResolver) -> Urvm
 /// `resolver` must be NULL or a resolver handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_resolver_reset(resolver: *mut UrvmResolver) -> UrvmStatus {
-    call("urvm_resolver_reset", || unsafe {
-        with_mut(resolver, "resolver", |r| {
+    unsafe {
+        call_mut("urvm_resolver_reset", resolver, "resolver", |r| {
             r.resolver.reset();
             r.has_reference = false;
             Ok(())
         })
-    })
+    }
 }
 
 /// Number of generalised coordinates of the resolver's model.
@@ -422,14 +424,18 @@ pub unsafe extern "C" fn urvm_resolver_n_dof(
     resolver: *const UrvmResolver,
     n_dof_out: *mut usize,
 ) -> UrvmStatus {
-    call("urvm_resolver_n_dof", || unsafe {
-        with_ref(resolver, "resolver", |r| {
+    unsafe {
+        call_ref("urvm_resolver_n_dof", resolver, "resolver", |r| {
             write_value(n_dof_out, "n_dof_out", r.q.len())
         })
-    })
+    }
 }
 
-unsafe fn read_command(
+/// The pilot command (`position`, `velocity`, 2 values each; no acceleration).
+///
+/// # Safety
+/// As [`read_array`].
+pub(crate) unsafe fn read_command(
     position: *const f64,
     position_len: usize,
     velocity: *const f64,
@@ -440,16 +446,6 @@ unsafe fn read_command(
         velocity: unsafe { read_array::<2>(velocity, velocity_len, "velocity")? },
         acceleration: [0.0; 2],
     })
-}
-
-fn check_dt(dt: f64) -> FfiResult<()> {
-    if !dt.is_finite() {
-        return Err(Error::NonFinite { what: "dt" }.into());
-    }
-    if dt <= 0.0 {
-        return Err(Error::invalid("dt", format!("must be > 0, got {dt}")).into());
-    }
-    Ok(())
 }
 
 /// One control step at the vehicle's own rate; does not allocate.
@@ -491,23 +487,17 @@ pub unsafe extern "C" fn urvm_resolver_step(
     qd_len: usize,
     diagnostics: *mut UrvmDiagnostics,
 ) -> UrvmStatus {
-    call("urvm_resolver_step", || unsafe {
-        with_mut(resolver, "resolver", |r| {
+    unsafe {
+        call_mut("urvm_resolver_step", resolver, "resolver", |r| {
             let n = r.q.len();
             read_into(&mut r.q, q, q_len, "q")?;
             let cmd = read_command(position, position_len, velocity, velocity_len)?;
-            check_dt(dt)?;
-            if flags & !URVM_STEP_RESET_REFERENCE != 0 {
-                return Err(Error::invalid("flags", format!("unknown bits in {flags:#x}")).into());
-            }
+            check_dt("dt", dt)?;
+            let reset = reset_requested(flags)?;
             check_out(qdot, qdot_len, n, "qdot")?;
             check_out(qd, qd_len, n, "qd")?;
-            let dsize = if diagnostics.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(diagnostics, "diagnostics")?)
-            };
-            if flags & URVM_STEP_RESET_REFERENCE != 0 || !r.has_reference {
+            let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
+            if reset || !r.has_reference {
                 r.qd.copy_from_slice(&r.q);
                 r.has_reference = true;
             }
@@ -518,12 +508,10 @@ pub unsafe extern "C" fn urvm_resolver_step(
             }
             write_out(qdot, &r.qdot);
             write_out(qd, &r.qd);
-            if let Some(size) = dsize {
-                write_versioned(diagnostics, size, UrvmDiagnostics::from(&d));
-            }
+            diagnostics.write(UrvmDiagnostics::from(&d));
             Ok(())
         })
-    })
+    }
 }
 
 /// Low level, for callers with their own integrator (as the kinematic loop's
@@ -541,14 +529,14 @@ pub unsafe extern "C" fn urvm_resolver_begin_step(
     q_len: usize,
     dt: f64,
 ) -> UrvmStatus {
-    call("urvm_resolver_begin_step", || unsafe {
-        with_mut(resolver, "resolver", |r| {
+    unsafe {
+        call_mut("urvm_resolver_begin_step", resolver, "resolver", |r| {
             read_into(&mut r.q, q, q_len, "q")?;
-            check_dt(dt)?;
+            check_dt("dt", dt)?;
             r.resolver.begin_step(&r.q, dt)?;
             Ok(())
         })
-    })
+    }
 }
 
 /// Low level: the joint-rate reference `qdot` (`qdot_len = n_dof`) at the state
@@ -571,23 +559,17 @@ pub unsafe extern "C" fn urvm_resolver_rates(
     qdot_len: usize,
     diagnostics: *mut UrvmDiagnostics,
 ) -> UrvmStatus {
-    call("urvm_resolver_rates", || unsafe {
-        with_mut(resolver, "resolver", |r| {
+    unsafe {
+        call_mut("urvm_resolver_rates", resolver, "resolver", |r| {
             let n = r.q.len();
             read_into(&mut r.q, q, q_len, "q")?;
             let cmd = read_command(position, position_len, velocity, velocity_len)?;
             check_out(qdot, qdot_len, n, "qdot")?;
-            let dsize = if diagnostics.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(diagnostics, "diagnostics")?)
-            };
+            let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
             let d = r.resolver.rates(&r.q, &cmd, &mut r.qdot)?;
             write_out(qdot, &r.qdot);
-            if let Some(size) = dsize {
-                write_versioned(diagnostics, size, UrvmDiagnostics::from(&d));
-            }
+            diagnostics.write(UrvmDiagnostics::from(&d));
             Ok(())
         })
-    })
+    }
 }
