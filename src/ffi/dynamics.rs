@@ -11,10 +11,10 @@
 use nalgebra::DMatrix;
 
 use super::args::{
-    check_out, read_into, read_versioned, write_out, write_value, write_versioned, Versioned,
+    check_out, read_array, read_into, read_versioned, write_out, Versioned, VersionedOut,
 };
-use super::handles::{register, release, with_mut, with_ref, Handle, Header};
-use super::kinematics::UrvmModel;
+use super::handles::{call_mut, create, release, Handle, Header};
+use super::kinematics::{copy_model, UrvmModel};
 use super::status::{call, FfiResult, UrvmStatus};
 use super::URVM_MAX_LINKS;
 use crate::dynamics::{
@@ -73,6 +73,48 @@ pub struct UrvmLinkParams {
     pub center_of_buoyancy: f64,
 }
 
+/// `From` both ways between a C struct and the crate's struct with the same
+/// fields (plain numbers), from one list of the fields.
+macro_rules! same_fields {
+    ($c:ty, $rust:ty, { $($f:ident),* $(,)? }) => {
+        impl From<&$rust> for $c {
+            fn from(x: &$rust) -> Self {
+                Self { $($f: x.$f),* }
+            }
+        }
+
+        impl From<&$c> for $rust {
+            fn from(x: &$c) -> Self {
+                Self { $($f: x.$f),* }
+            }
+        }
+    };
+}
+
+same_fields!(UrvmVehicleParams, VehicleParams, {
+    mass,
+    yaw_inertia,
+    added_mass,
+    linear_drag,
+    quadratic_drag,
+    displaced_volume,
+    center_of_buoyancy,
+});
+
+same_fields!(UrvmLinkParams, LinkParams, {
+    mass,
+    center_of_mass,
+    inertia,
+    diameter,
+    added_mass_coefficient,
+    axial_added_mass,
+    drag_coefficient,
+    linear_drag,
+    skin_friction_coefficient,
+    displaced_volume,
+    center_of_buoyancy,
+});
+
 /// All dynamic parameters of a URVM (the geometry is the model's);
 /// `urvm_dynamics_params_default` gives the case study (ROPOS-class vehicle,
 /// heavy-duty links, sea water, horizontal plane). Versioned: set
@@ -115,22 +157,9 @@ unsafe impl Versioned for UrvmDynamicsParams {
 
 impl UrvmDynamicsParams {
     pub(crate) fn from_params(p: &DynamicsParams) -> Self {
-        let v = &p.vehicle;
         let mut links = [UrvmLinkParams::default(); URVM_MAX_LINKS];
         for (c, l) in links.iter_mut().zip(&p.links) {
-            *c = UrvmLinkParams {
-                mass: l.mass,
-                center_of_mass: l.center_of_mass,
-                inertia: l.inertia,
-                diameter: l.diameter,
-                added_mass_coefficient: l.added_mass_coefficient,
-                axial_added_mass: l.axial_added_mass,
-                drag_coefficient: l.drag_coefficient,
-                linear_drag: l.linear_drag,
-                skin_friction_coefficient: l.skin_friction_coefficient,
-                displaced_volume: l.displaced_volume,
-                center_of_buoyancy: l.center_of_buoyancy,
-            };
+            *c = l.into();
         }
         let mut joint = [0.0; URVM_MAX_LINKS];
         joint[..p.limits.joint_torque.len()].copy_from_slice(&p.limits.joint_torque);
@@ -139,21 +168,27 @@ impl UrvmDynamicsParams {
             n_links: p.links.len() as u32,
             fluid_density: p.fluid_density,
             gravity: p.gravity,
-            vehicle: UrvmVehicleParams {
-                mass: v.mass,
-                yaw_inertia: v.yaw_inertia,
-                added_mass: v.added_mass,
-                linear_drag: v.linear_drag,
-                quadratic_drag: v.quadratic_drag,
-                displaced_volume: v.displaced_volume,
-                center_of_buoyancy: v.center_of_buoyancy,
-            },
+            vehicle: (&p.vehicle).into(),
             links,
             limit_surge_force: p.limits.surge_force,
             limit_sway_force: p.limits.sway_force,
             limit_yaw_moment: p.limits.yaw_moment,
             limit_joint_torque: joint,
         }
+    }
+
+    /// Read the caller's parameters `ptr` (the argument `what`; the case
+    /// study's past its `struct_size`) as the crate's, for `model`.
+    ///
+    /// # Safety
+    /// As [`read_versioned`].
+    pub(crate) unsafe fn read(
+        ptr: *const Self,
+        what: &'static str,
+        model: &crate::UrvmModel,
+    ) -> FfiResult<DynamicsParams> {
+        let defaults = Self::from_params(&DynamicsParams::for_model(model));
+        unsafe { read_versioned(ptr, what, defaults)? }.to_params(model)
     }
 
     /// The crate's parameters for `model` (checked by `DynamicsParams::validate`).
@@ -167,35 +202,11 @@ impl UrvmDynamicsParams {
             }
             .into());
         }
-        let v = &self.vehicle;
         let p = DynamicsParams {
             fluid_density: self.fluid_density,
             gravity: self.gravity,
-            vehicle: VehicleParams {
-                mass: v.mass,
-                yaw_inertia: v.yaw_inertia,
-                added_mass: v.added_mass,
-                linear_drag: v.linear_drag,
-                quadratic_drag: v.quadratic_drag,
-                displaced_volume: v.displaced_volume,
-                center_of_buoyancy: v.center_of_buoyancy,
-            },
-            links: self.links[..n]
-                .iter()
-                .map(|l| LinkParams {
-                    mass: l.mass,
-                    center_of_mass: l.center_of_mass,
-                    inertia: l.inertia,
-                    diameter: l.diameter,
-                    added_mass_coefficient: l.added_mass_coefficient,
-                    axial_added_mass: l.axial_added_mass,
-                    drag_coefficient: l.drag_coefficient,
-                    linear_drag: l.linear_drag,
-                    skin_friction_coefficient: l.skin_friction_coefficient,
-                    displaced_volume: l.displaced_volume,
-                    center_of_buoyancy: l.center_of_buoyancy,
-                })
-                .collect(),
+            vehicle: (&self.vehicle).into(),
+            links: self.links[..n].iter().map(LinkParams::from).collect(),
             limits: ActuatorLimits {
                 surge_force: self.limit_surge_force,
                 sway_force: self.limit_sway_force,
@@ -280,10 +291,11 @@ pub unsafe extern "C" fn urvm_dynamics_params_default(
     model: *const UrvmModel,
 ) -> UrvmStatus {
     call("urvm_dynamics_params_default", || unsafe {
-        let size = super::args::check_versioned_out(params, "params")?;
-        let m = with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        let p = UrvmDynamicsParams::from_params(&DynamicsParams::for_model(&m));
-        write_versioned(params, size, p);
+        let out = VersionedOut::new(params, "params")?;
+        let m = copy_model(model)?;
+        out.write(UrvmDynamicsParams::from_params(&DynamicsParams::for_model(
+            &m,
+        )));
         Ok(())
     })
 }
@@ -300,24 +312,22 @@ pub unsafe extern "C" fn urvm_dynamics_create(
     dynamics_out: *mut *mut UrvmDynamics,
 ) -> UrvmStatus {
     call("urvm_dynamics_create", || unsafe {
-        write_value(dynamics_out, "dynamics_out", std::ptr::null_mut())?;
-        let m = with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        let defaults = UrvmDynamicsParams::from_params(&DynamicsParams::for_model(&m));
-        let p = read_versioned(params, "params", defaults)?.to_params(&m)?;
-        let dynamics = Dynamics::new(&m, p)?;
-        let n = m.n_dof();
-        let h = register(UrvmDynamics {
-            header: Header::new(UrvmDynamics::MAGIC),
-            ws: dynamics.workspace(),
-            dynamics,
-            mat: DMatrix::zeros(n, n),
-            q: vec![0.0; n],
-            qd: vec![0.0; n],
-            x: vec![0.0; n],
-            out: vec![0.0; n],
-        });
-        dynamics_out.write(h);
-        Ok(())
+        create(dynamics_out, "dynamics_out", |header| {
+            let m = copy_model(model)?;
+            let p = UrvmDynamicsParams::read(params, "params", &m)?;
+            let dynamics = Dynamics::new(&m, p)?;
+            let n = m.n_dof();
+            Ok(UrvmDynamics {
+                header,
+                ws: dynamics.workspace(),
+                dynamics,
+                mat: DMatrix::zeros(n, n),
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
+                x: vec![0.0; n],
+                out: vec![0.0; n],
+            })
+        })
     })
 }
 
@@ -352,20 +362,43 @@ impl UrvmDynamics {
         }
     }
 
-    /// Write `self.mat` row-major to `out` (checked `n * n`).
-    unsafe fn write_matrix(&self, out: *mut f64) {
+    /// Check the output matrix `out` (the argument `what`, `n_dof * n_dof`
+    /// values), evaluate `eval` into `self.mat` and write it row-major there.
+    unsafe fn matrix_out(
+        &mut self,
+        (out, out_len): (*mut f64, usize),
+        what: &'static str,
+        eval: impl FnOnce(&mut Self) -> crate::Result<()>,
+    ) -> FfiResult<()> {
         let n = self.n();
+        check_out(out, out_len, n * n, what)?;
+        eval(self)?;
         for r in 0..n {
             for c in 0..n {
-                // SAFETY: checked by the caller: `out` has n * n values.
+                // SAFETY: checked above: `out` has n * n values.
                 unsafe { out.add(r * n + c).write(self.mat[(r, c)]) };
             }
         }
+        Ok(())
+    }
+
+    /// Check the output vector `out` (the argument `what`, `n_dof` values),
+    /// evaluate `eval` into `self.out` and write it there.
+    unsafe fn vector_out(
+        &mut self,
+        (out, out_len): (*mut f64, usize),
+        what: &'static str,
+        eval: impl FnOnce(&mut Self) -> crate::Result<()>,
+    ) -> FfiResult<()> {
+        check_out(out, out_len, self.n(), what)?;
+        eval(self)?;
+        unsafe { write_out(out, &self.out) };
+        Ok(())
     }
 }
 
 unsafe fn read_current(current: *const f64, current_len: usize) -> FfiResult<[f64; 2]> {
-    unsafe { super::args::read_array::<2>(current, current_len, "current") }
+    unsafe { read_array::<2>(current, current_len, "current") }
 }
 
 /// A velocity-dependent force of the dynamics (`C q'` or `D q'`).
@@ -384,17 +417,46 @@ unsafe fn velocity_forces(
     [(q, q_len), (qd, qd_len), (current, current_len)]: [(*const f64, usize); 3],
     (out, out_len): (*mut f64, usize),
 ) -> UrvmStatus {
-    call(function, || unsafe {
-        with_mut(dynamics, "dynamics", |d| {
-            let n = d.n();
+    unsafe {
+        call_mut(function, dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
             let w = read_current(current, current_len)?;
-            check_out(out, out_len, n, "out")?;
-            forces(&d.dynamics, &d.q, &d.qd, w, &mut d.out)?;
-            write_out(out, &d.out);
-            Ok(())
+            d.vector_out((out, out_len), "out", |d| {
+                forces(&d.dynamics, &d.q, &d.qd, w, &mut d.out)
+            })
         })
-    })
+    }
+}
+
+/// Inverse or forward dynamics: from the state, a generalised vector (`q''`
+/// or `tau`) and the disturbances to the other one.
+type StateMap =
+    fn(&Dynamics, &[f64], &[f64], &[f64], &Disturbances, &mut [f64]) -> crate::Result<()>;
+
+/// The body shared by `urvm_dynamics_inverse` and `urvm_dynamics_forward`:
+/// read `(q, qd, x)` and `disturbances`, evaluate `map`, write `out`.
+///
+/// # Safety
+/// As `urvm_dynamics_inverse`.
+unsafe fn state_map(
+    function: &'static str,
+    map: StateMap,
+    dynamics: *mut UrvmDynamics,
+    [(q, q_len), (qd, qd_len)]: [(*const f64, usize); 2],
+    (x, x_len, x_what): (*const f64, usize, &'static str),
+    disturbances: *const UrvmDisturbances,
+    (out, out_len, out_what): (*mut f64, usize, &'static str),
+) -> UrvmStatus {
+    unsafe {
+        call_mut(function, dynamics, "dynamics", |d| {
+            d.read_q_qd(q, q_len, qd, qd_len)?;
+            read_into(&mut d.x, x, x_len, x_what)?;
+            let dist = read_disturbances(disturbances)?;
+            d.vector_out((out, out_len), out_what, |d| {
+                map(&d.dynamics, &d.q, &d.qd, &d.x, &dist, &mut d.out)
+            })
+        })
+    }
 }
 
 /// Generalised inertia matrix `M(q)` (rigid body + added mass), symmetric
@@ -411,16 +473,14 @@ pub unsafe extern "C" fn urvm_dynamics_mass_matrix(
     m: *mut f64,
     m_len: usize,
 ) -> UrvmStatus {
-    call("urvm_dynamics_mass_matrix", || unsafe {
-        with_mut(dynamics, "dynamics", |d| {
-            let n = d.n();
+    unsafe {
+        call_mut("urvm_dynamics_mass_matrix", dynamics, "dynamics", |d| {
             d.read_q(q, q_len)?;
-            check_out(m, m_len, n * n, "m")?;
-            d.dynamics.mass_matrix(&d.q, &mut d.mat)?;
-            d.write_matrix(m);
-            Ok(())
+            d.matrix_out((m, m_len), "m", |d| {
+                d.dynamics.mass_matrix(&d.q, &mut d.mat)
+            })
         })
-    })
+    }
 }
 
 /// Coriolis/centripetal matrix `C(q, q')` (Christoffel symbols of `M`, so
@@ -438,17 +498,15 @@ pub unsafe extern "C" fn urvm_dynamics_coriolis_matrix(
     c: *mut f64,
     c_len: usize,
 ) -> UrvmStatus {
-    call("urvm_dynamics_coriolis_matrix", || unsafe {
-        with_mut(dynamics, "dynamics", |d| {
-            let n = d.n();
+    unsafe {
+        call_mut("urvm_dynamics_coriolis_matrix", dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
-            check_out(c, c_len, n * n, "c")?;
-            d.dynamics
-                .coriolis_matrix(&d.q, &d.qd, &mut d.ws, &mut d.mat)?;
-            d.write_matrix(c);
-            Ok(())
+            d.matrix_out((c, c_len), "c", |d| {
+                d.dynamics
+                    .coriolis_matrix(&d.q, &d.qd, &mut d.ws, &mut d.mat)
+            })
         })
-    })
+    }
 }
 
 /// Drag matrix `D(q, q' - w)` (symmetric positive semi-definite) for the
@@ -469,17 +527,15 @@ pub unsafe extern "C" fn urvm_dynamics_drag_matrix(
     d_out: *mut f64,
     d_len: usize,
 ) -> UrvmStatus {
-    call("urvm_dynamics_drag_matrix", || unsafe {
-        with_mut(dynamics, "dynamics", |d| {
-            let n = d.n();
+    unsafe {
+        call_mut("urvm_dynamics_drag_matrix", dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
             let w = read_current(current, current_len)?;
-            check_out(d_out, d_len, n * n, "d_out")?;
-            d.dynamics.drag_matrix(&d.q, &d.qd, w, &mut d.mat)?;
-            d.write_matrix(d_out);
-            Ok(())
+            d.matrix_out((d_out, d_len), "d_out", |d| {
+                d.dynamics.drag_matrix(&d.q, &d.qd, w, &mut d.mat)
+            })
         })
-    })
+    }
 }
 
 /// Weight and buoyancy `G(q)` into `g` (`g_len = n_dof`); zero when the plane
@@ -495,16 +551,12 @@ pub unsafe extern "C" fn urvm_dynamics_gravity(
     g: *mut f64,
     g_len: usize,
 ) -> UrvmStatus {
-    call("urvm_dynamics_gravity", || unsafe {
-        with_mut(dynamics, "dynamics", |d| {
-            let n = d.n();
+    unsafe {
+        call_mut("urvm_dynamics_gravity", dynamics, "dynamics", |d| {
             d.read_q(q, q_len)?;
-            check_out(g, g_len, n, "g")?;
-            d.dynamics.gravity(&d.q, &mut d.out)?;
-            write_out(g, &d.out);
-            Ok(())
+            d.vector_out((g, g_len), "g", |d| d.dynamics.gravity(&d.q, &mut d.out))
         })
-    })
+    }
 }
 
 /// Coriolis and centripetal forces `C(q, q') q'` (added mass on the velocity
@@ -577,19 +629,15 @@ pub unsafe extern "C" fn urvm_dynamics_inverse(
     tau: *mut f64,
     tau_len: usize,
 ) -> UrvmStatus {
-    call("urvm_dynamics_inverse", || unsafe {
-        with_mut(dynamics, "dynamics", |d| {
-            let n = d.n();
-            d.read_q_qd(q, q_len, qd, qd_len)?;
-            read_into(&mut d.x, qdd, qdd_len, "qdd")?;
-            let dist = read_disturbances(disturbances)?;
-            check_out(tau, tau_len, n, "tau")?;
-            d.dynamics
-                .inverse_dynamics(&d.q, &d.qd, &d.x, &dist, &mut d.out)?;
-            write_out(tau, &d.out);
-            Ok(())
-        })
-    })
+    state_map(
+        "urvm_dynamics_inverse",
+        Dynamics::inverse_dynamics,
+        dynamics,
+        [(q, q_len), (qd, qd_len)],
+        (qdd, qdd_len, "qdd"),
+        disturbances,
+        (tau, tau_len, "tau"),
+    )
 }
 
 /// Forward dynamics (Eq. 21): `qdd = M^-1 (tau + Q_ext - C q' - D q' - G)`
@@ -611,17 +659,13 @@ pub unsafe extern "C" fn urvm_dynamics_forward(
     qdd: *mut f64,
     qdd_len: usize,
 ) -> UrvmStatus {
-    call("urvm_dynamics_forward", || unsafe {
-        with_mut(dynamics, "dynamics", |d| {
-            let n = d.n();
-            d.read_q_qd(q, q_len, qd, qd_len)?;
-            read_into(&mut d.x, tau, tau_len, "tau")?;
-            let dist = read_disturbances(disturbances)?;
-            check_out(qdd, qdd_len, n, "qdd")?;
-            d.dynamics
-                .forward_dynamics(&d.q, &d.qd, &d.x, &dist, &mut d.out)?;
-            write_out(qdd, &d.out);
-            Ok(())
-        })
-    })
+    state_map(
+        "urvm_dynamics_forward",
+        Dynamics::forward_dynamics,
+        dynamics,
+        [(q, q_len), (qd, qd_len)],
+        (tau, tau_len, "tau"),
+        disturbances,
+        (qdd, qdd_len, "qdd"),
+    )
 }
