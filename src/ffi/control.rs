@@ -3,16 +3,17 @@
 //! the plant's actuator limits. Its step does not allocate.
 
 use super::args::{
-    check_out, check_versioned_out, read_into, read_versioned, write_out, write_value,
-    write_versioned, Versioned,
+    check_dt, check_out, read_into, read_versioned, write_out, write_params_default, Versioned,
+    VersionedOut,
 };
 use super::dynamics::{read_disturbances, UrvmDisturbances, UrvmDynamicsParams};
-use super::handles::{register, release, with_mut, Handle, Header};
-use super::kinematics::UrvmModel;
+use super::handles::{call_mut, create, release, Handle, Header};
+use super::kinematics::{copy_model, UrvmModel};
+use super::resolver::{read_command, reset_requested, UrvmDiagnostics, UrvmResolverParams};
 use super::status::{call, FfiResult, UrvmStatus};
-use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
+use super::URVM_MAX_DOF;
 use crate::control::{ComputedTorque, ComputedTorqueConfig, Gains, DEFAULT_KC, DEFAULT_KV};
-use crate::dynamics::{Disturbances, DynamicsParams, ModelScale};
+use crate::dynamics::{Disturbances, ModelScale, SaturationReport};
 use crate::error::{check_finite, Error};
 
 /// Settings of a computed-torque controller; `urvm_controller_params_default`
@@ -72,6 +73,19 @@ impl UrvmControllerParams {
             current_estimate: [0.0; 2],
             wrench_estimate: [0.0; 3],
         }
+    }
+
+    /// Read the caller's settings `ptr` (the argument `what`; the defaults past
+    /// its `struct_size`) as the crate's, for `n` coordinates.
+    ///
+    /// # Safety
+    /// As [`read_versioned`].
+    pub(crate) unsafe fn read(
+        ptr: *const Self,
+        what: &'static str,
+        n: usize,
+    ) -> FfiResult<ComputedTorqueConfig> {
+        unsafe { read_versioned(ptr, what, Self::defaults(n))? }.to_config(n)
     }
 
     pub(crate) fn to_config(self, n: usize) -> FfiResult<ComputedTorqueConfig> {
@@ -141,6 +155,23 @@ unsafe impl Versioned for UrvmControlReport {
     }
 }
 
+impl UrvmControlReport {
+    /// What the last step of `ctrl` did, which clipped the channels `sat`.
+    fn of(sat: SaturationReport, ctrl: &ComputedTorque) -> Self {
+        let mut r = UrvmControlReport {
+            struct_size: 0,
+            n_saturated: sat.count(),
+            saturated: sat.bits(),
+            demand: [0.0; URVM_MAX_DOF],
+            commanded_acceleration: [0.0; URVM_MAX_DOF],
+        };
+        let n = ctrl.demand().len();
+        r.demand[..n].copy_from_slice(ctrl.demand());
+        r.commanded_acceleration[..n].copy_from_slice(ctrl.commanded_acceleration());
+        r
+    }
+}
+
 /// A computed-torque controller. One thread at a time.
 pub struct UrvmController {
     header: Header,
@@ -171,16 +202,9 @@ pub unsafe extern "C" fn urvm_controller_params_default(
     n_links: usize,
 ) -> UrvmStatus {
     call("urvm_controller_params_default", || unsafe {
-        let size = check_versioned_out(params, "params")?;
-        if n_links == 0 || n_links > URVM_MAX_LINKS {
-            return Err(Error::invalid(
-                "n_links",
-                format!("must be in 1..={URVM_MAX_LINKS}, got {n_links}"),
-            )
-            .into());
-        }
-        write_versioned(params, size, UrvmControllerParams::defaults(n_links + 3));
-        Ok(())
+        write_params_default(params, n_links, |n_links| {
+            Ok(UrvmControllerParams::defaults(n_links + 3))
+        })
     })
 }
 
@@ -198,30 +222,22 @@ pub unsafe extern "C" fn urvm_controller_create(
     controller_out: *mut *mut UrvmController,
 ) -> UrvmStatus {
     call("urvm_controller_create", || unsafe {
-        write_value(controller_out, "controller_out", std::ptr::null_mut())?;
-        let m = super::handles::with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        let n = m.n_dof();
-        let pp = read_versioned(
-            plant_params,
-            "plant_params",
-            UrvmDynamicsParams::from_params(&DynamicsParams::for_model(&m)),
-        )?
-        .to_params(&m)?;
-        let config =
-            read_versioned(params, "params", UrvmControllerParams::defaults(n))?.to_config(n)?;
-        let ctrl = ComputedTorque::new(&m, &pp, config)?;
-        let h = register(UrvmController {
-            header: Header::new(UrvmController::MAGIC),
-            ctrl,
-            q: vec![0.0; n],
-            qd: vec![0.0; n],
-            q_ref: vec![0.0; n],
-            qd_ref: vec![0.0; n],
-            qdd_ref: vec![0.0; n],
-            tau: vec![0.0; n],
-        });
-        controller_out.write(h);
-        Ok(())
+        create(controller_out, "controller_out", |header| {
+            let m = copy_model(model)?;
+            let n = m.n_dof();
+            let pp = UrvmDynamicsParams::read(plant_params, "plant_params", &m)?;
+            let config = UrvmControllerParams::read(params, "params", n)?;
+            Ok(UrvmController {
+                header,
+                ctrl: ComputedTorque::new(&m, &pp, config)?,
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
+                q_ref: vec![0.0; n],
+                qd_ref: vec![0.0; n],
+                qdd_ref: vec![0.0; n],
+                tau: vec![0.0; n],
+            })
+        })
     })
 }
 
@@ -244,13 +260,18 @@ pub unsafe extern "C" fn urvm_controller_set_disturbance_estimate(
     controller: *mut UrvmController,
     disturbances: *const UrvmDisturbances,
 ) -> UrvmStatus {
-    call("urvm_controller_set_disturbance_estimate", || unsafe {
-        with_mut(controller, "controller", |c| {
-            let d = read_disturbances(disturbances)?;
-            c.ctrl.set_disturbance_estimate(d)?;
-            Ok(())
-        })
-    })
+    unsafe {
+        call_mut(
+            "urvm_controller_set_disturbance_estimate",
+            controller,
+            "controller",
+            |c| {
+                c.ctrl
+                    .set_disturbance_estimate(read_disturbances(disturbances)?)?;
+                Ok(())
+            },
+        )
+    }
 }
 
 /// One control step, Eq. (22); does not allocate. From the measured state
@@ -281,8 +302,8 @@ pub unsafe extern "C" fn urvm_controller_step(
     tau_len: usize,
     report: *mut UrvmControlReport,
 ) -> UrvmStatus {
-    call("urvm_controller_step", || unsafe {
-        with_mut(controller, "controller", |c| {
+    unsafe {
+        call_mut("urvm_controller_step", controller, "controller", |c| {
             let n = c.q.len();
             read_into(&mut c.q, q, q_len, "q")?;
             read_into(&mut c.qd, qd, qd_len, "qd")?;
@@ -290,30 +311,15 @@ pub unsafe extern "C" fn urvm_controller_step(
             read_into(&mut c.qd_ref, qd_ref, qd_ref_len, "qd_ref")?;
             read_into(&mut c.qdd_ref, qdd_ref, qdd_ref_len, "qdd_ref")?;
             check_out(tau, tau_len, n, "tau")?;
-            let rsize = if report.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(report, "report")?)
-            };
+            let report = VersionedOut::optional(report, "report")?;
             let sat = c
                 .ctrl
                 .step(&c.q, &c.qd, &c.q_ref, &c.qd_ref, &c.qdd_ref, &mut c.tau)?;
             write_out(tau, &c.tau);
-            if let Some(size) = rsize {
-                let mut r = UrvmControlReport {
-                    struct_size: 0,
-                    n_saturated: sat.count(),
-                    saturated: sat.bits(),
-                    demand: [0.0; URVM_MAX_DOF],
-                    commanded_acceleration: [0.0; URVM_MAX_DOF],
-                };
-                r.demand[..n].copy_from_slice(c.ctrl.demand());
-                r.commanded_acceleration[..n].copy_from_slice(c.ctrl.commanded_acceleration());
-                write_versioned(report, size, r);
-            }
+            report.write(UrvmControlReport::of(sat, &c.ctrl));
             Ok(())
         })
-    })
+    }
 }
 
 /// The vehicle-side control loop of Fig. 3 on measurements: the resolver
@@ -352,52 +358,36 @@ impl Handle for UrvmControlLoop {
 #[no_mangle]
 pub unsafe extern "C" fn urvm_control_loop_create(
     model: *const UrvmModel,
-    resolver_params: *const super::resolver::UrvmResolverParams,
+    resolver_params: *const UrvmResolverParams,
     plant_params: *const UrvmDynamicsParams,
     controller_params: *const UrvmControllerParams,
     control_loop_out: *mut *mut UrvmControlLoop,
 ) -> UrvmStatus {
     call("urvm_control_loop_create", || unsafe {
-        write_value(control_loop_out, "control_loop_out", std::ptr::null_mut())?;
-        let m = super::handles::with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        let n = m.n_dof();
-        let rp = read_versioned(
-            resolver_params,
-            "resolver_params",
-            super::resolver::UrvmResolverParams::paper(m.n_links())?,
-        )?
-        .to_params(&m)?;
-        let pp = read_versioned(
-            plant_params,
-            "plant_params",
-            UrvmDynamicsParams::from_params(&DynamicsParams::for_model(&m)),
-        )?
-        .to_params(&m)?;
-        let config = read_versioned(
-            controller_params,
-            "controller_params",
-            UrvmControllerParams::defaults(n),
-        )?
-        .to_config(n)?;
-        let ctrl = ComputedTorque::new(&m, &pp, config)?;
-        let resolver = crate::resolver::Resolver::new(m, rp)?;
-        let z = vec![0.0; n];
-        let h = register(UrvmControlLoop {
-            header: Header::new(UrvmControlLoop::MAGIC),
-            resolver,
-            ctrl,
-            q: z.clone(),
-            qd: z.clone(),
-            q_ref: z.clone(),
-            v: z.clone(),
-            v_prev: z.clone(),
-            acc: z.clone(),
-            tau: z,
-            has_reference: false,
-            has_prev_rate: false,
-        });
-        control_loop_out.write(h);
-        Ok(())
+        create(control_loop_out, "control_loop_out", |header| {
+            let m = copy_model(model)?;
+            let n = m.n_dof();
+            let rp = UrvmResolverParams::read(resolver_params, "resolver_params", &m)?;
+            let pp = UrvmDynamicsParams::read(plant_params, "plant_params", &m)?;
+            let config = UrvmControllerParams::read(controller_params, "controller_params", n)?;
+            let ctrl = ComputedTorque::new(&m, &pp, config)?;
+            let resolver = crate::resolver::Resolver::new(m, rp)?;
+            let z = vec![0.0; n];
+            Ok(UrvmControlLoop {
+                header,
+                resolver,
+                ctrl,
+                q: z.clone(),
+                qd: z.clone(),
+                q_ref: z.clone(),
+                v: z.clone(),
+                v_prev: z.clone(),
+                acc: z.clone(),
+                tau: z,
+                has_reference: false,
+                has_prev_rate: false,
+            })
+        })
     })
 }
 
@@ -419,14 +409,19 @@ pub unsafe extern "C" fn urvm_control_loop_free(control_loop: *mut UrvmControlLo
 /// `control_loop` NULL or a control-loop handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_control_loop_reset(control_loop: *mut UrvmControlLoop) -> UrvmStatus {
-    call("urvm_control_loop_reset", || unsafe {
-        with_mut(control_loop, "control_loop", |c| {
-            c.resolver.reset();
-            c.has_reference = false;
-            c.has_prev_rate = false;
-            Ok(())
-        })
-    })
+    unsafe {
+        call_mut(
+            "urvm_control_loop_reset",
+            control_loop,
+            "control_loop",
+            |c| {
+                c.resolver.reset();
+                c.has_reference = false;
+                c.has_prev_rate = false;
+                Ok(())
+            },
+        )
+    }
 }
 
 /// One step of the vehicle's control loop; does not allocate.
@@ -473,84 +468,55 @@ pub unsafe extern "C" fn urvm_control_loop_step(
     q_ref_len: usize,
     tau: *mut f64,
     tau_len: usize,
-    diagnostics: *mut super::resolver::UrvmDiagnostics,
+    diagnostics: *mut UrvmDiagnostics,
     report: *mut UrvmControlReport,
 ) -> UrvmStatus {
-    use super::resolver::{UrvmDiagnostics, URVM_STEP_RESET_REFERENCE};
-    call("urvm_control_loop_step", || unsafe {
-        with_mut(control_loop, "control_loop", |c| {
-            let n = c.q.len();
-            read_into(&mut c.q, q, q_len, "q")?;
-            read_into(&mut c.qd, qd, qd_len, "qd")?;
-            let cmd = crate::trajectory::TaskSample {
-                position: super::args::read_array::<2>(position, position_len, "position")?,
-                velocity: super::args::read_array::<2>(velocity, velocity_len, "velocity")?,
-                acceleration: [0.0; 2],
-            };
-            if !dt.is_finite() {
-                return Err(Error::NonFinite { what: "dt" }.into());
-            }
-            if dt <= 0.0 {
-                return Err(Error::invalid("dt", format!("must be > 0, got {dt}")).into());
-            }
-            if flags & !URVM_STEP_RESET_REFERENCE != 0 {
-                return Err(Error::invalid("flags", format!("unknown bits in {flags:#x}")).into());
-            }
-            check_out(qdot_ref, qdot_ref_len, n, "qdot_ref")?;
-            check_out(q_ref, q_ref_len, n, "q_ref")?;
-            check_out(tau, tau_len, n, "tau")?;
-            let dsize = if diagnostics.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(diagnostics, "diagnostics")?)
-            };
-            let rsize = if report.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(report, "report")?)
-            };
-            // Every argument is checked above, before any state changes.
-            let reset = flags & URVM_STEP_RESET_REFERENCE != 0 || !c.has_reference;
-            if reset {
-                c.q_ref.copy_from_slice(&c.q);
-            }
-            c.resolver.begin_step(&c.q_ref, dt)?;
-            let d = c.resolver.rates(&c.q_ref, &cmd, &mut c.v)?;
-            for i in 0..n {
-                c.acc[i] = if c.has_prev_rate {
-                    (c.v[i] - c.v_prev[i]) / dt
-                } else {
-                    0.0
-                };
-            }
-            let sat = c
-                .ctrl
-                .step(&c.q, &c.qd, &c.q_ref, &c.v, &c.acc, &mut c.tau)?;
-            write_out(qdot_ref, &c.v);
-            write_out(q_ref, &c.q_ref);
-            write_out(tau, &c.tau);
-            if let Some(size) = dsize {
-                write_versioned(diagnostics, size, UrvmDiagnostics::from(&d));
-            }
-            if let Some(size) = rsize {
-                let mut r = UrvmControlReport {
-                    struct_size: 0,
-                    n_saturated: sat.count(),
-                    saturated: sat.bits(),
-                    demand: [0.0; URVM_MAX_DOF],
-                    commanded_acceleration: [0.0; URVM_MAX_DOF],
-                };
-                r.demand[..n].copy_from_slice(c.ctrl.demand());
-                r.commanded_acceleration[..n].copy_from_slice(c.ctrl.commanded_acceleration());
-                write_versioned(report, size, r);
-            }
-            for i in 0..n {
-                c.q_ref[i] += dt * c.v[i];
-            }
-            c.v_prev.copy_from_slice(&c.v);
-            c.has_reference = true;
-            c.has_prev_rate = true;
-            Ok(())
-        })
-    })
+    unsafe {
+        call_mut(
+            "urvm_control_loop_step",
+            control_loop,
+            "control_loop",
+            |c| {
+                let n = c.q.len();
+                read_into(&mut c.q, q, q_len, "q")?;
+                read_into(&mut c.qd, qd, qd_len, "qd")?;
+                let cmd = read_command(position, position_len, velocity, velocity_len)?;
+                check_dt("dt", dt)?;
+                let reset = reset_requested(flags)?;
+                check_out(qdot_ref, qdot_ref_len, n, "qdot_ref")?;
+                check_out(q_ref, q_ref_len, n, "q_ref")?;
+                check_out(tau, tau_len, n, "tau")?;
+                let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
+                let report = VersionedOut::optional(report, "report")?;
+                // Every argument is checked above, before any state changes.
+                if reset || !c.has_reference {
+                    c.q_ref.copy_from_slice(&c.q);
+                }
+                c.resolver.begin_step(&c.q_ref, dt)?;
+                let d = c.resolver.rates(&c.q_ref, &cmd, &mut c.v)?;
+                for i in 0..n {
+                    c.acc[i] = if c.has_prev_rate {
+                        (c.v[i] - c.v_prev[i]) / dt
+                    } else {
+                        0.0
+                    };
+                }
+                let sat = c
+                    .ctrl
+                    .step(&c.q, &c.qd, &c.q_ref, &c.v, &c.acc, &mut c.tau)?;
+                write_out(qdot_ref, &c.v);
+                write_out(q_ref, &c.q_ref);
+                write_out(tau, &c.tau);
+                diagnostics.write(UrvmDiagnostics::from(&d));
+                report.write(UrvmControlReport::of(sat, &c.ctrl));
+                for i in 0..n {
+                    c.q_ref[i] += dt * c.v[i];
+                }
+                c.v_prev.copy_from_slice(&c.v);
+                c.has_reference = true;
+                c.has_prev_rate = true;
+                Ok(())
+            },
+        )
+    }
 }
