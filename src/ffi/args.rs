@@ -88,6 +88,21 @@ pub(crate) unsafe fn write_value<T>(ptr: *mut T, what: &'static str, value: T) -
     Ok(())
 }
 
+/// As [`write_value`] for an output that may be NULL (then nothing is written).
+///
+/// # Safety
+/// As [`write_value`].
+pub(crate) unsafe fn write_optional_value<T>(
+    ptr: *mut T,
+    what: &'static str,
+    value: T,
+) -> FfiResult<()> {
+    if ptr.is_null() {
+        return Ok(());
+    }
+    unsafe { write_value(ptr, what, value) }
+}
+
 /// A NUL-terminated string argument as UTF-8.
 ///
 /// # Safety
@@ -207,29 +222,6 @@ impl<T: Versioned> VersionedOut<T> {
             )
         };
     }
-}
-
-/// Check a versioned output struct's `struct_size` (set by the caller) and
-/// return it.
-///
-/// # Safety
-/// `ptr` must be NULL or valid for reading a `u32`.
-pub(crate) unsafe fn check_versioned_out<T: Versioned>(
-    ptr: *mut T,
-    what: &'static str,
-) -> FfiResult<usize> {
-    unsafe { struct_size(ptr as *const T, what) }
-}
-
-/// Write a versioned output struct checked with [`check_versioned_out`] (which
-/// returned `n`): its first `n` bytes, with the caller's `struct_size` kept.
-///
-/// # Safety
-/// `ptr` must be valid for writing `n` bytes.
-pub(crate) unsafe fn write_versioned<T: Versioned>(ptr: *mut T, n: usize, mut value: T) {
-    value.set_struct_size(n as u32);
-    // SAFETY: the caller's struct has n <= size_of::<T>() bytes.
-    unsafe { std::ptr::copy_nonoverlapping(&value as *const T as *const u8, ptr as *mut u8, n) };
 }
 
 /// Check a number of arm links: `1..=URVM_MAX_LINKS`.

@@ -5,24 +5,25 @@
 //! `src/closed_loop.rs` for the reference interpolation and control timing.
 
 use super::args::{
-    check_out, check_versioned_out, read_versioned, write_out, write_value, write_versioned,
-    Versioned,
+    check_dt, check_out, enum_value, read_versioned, write_optional_value, write_out,
+    write_params_default, Versioned, VersionedOut,
 };
 use super::control::UrvmControllerParams;
 use super::dynamics::{read_disturbances, UrvmDisturbances, UrvmDynamicsParams};
-use super::handles::{register, release, with_mut, with_ref, Handle, Header};
-use super::kinematics::UrvmModel;
+use super::handles::{call_mut, call_ref, create, release, Handle, Header};
+use super::kinematics::{copy_model, UrvmModel};
 use super::resolver::{UrvmDiagnostics, UrvmResolverParams};
-use super::simulation::UrvmTrajectory;
-use super::status::{call, UrvmStatus};
-use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
+use super::simulation::{
+    copy_trajectory, integrator_of, integrator_value, paper_q0, steps_until, UrvmTrajectory,
+};
+use super::status::{call, FfiResult, UrvmStatus};
+use super::URVM_MAX_DOF;
 use crate::closed_loop::{
     ClosedLoop, ClosedLoopConfig, ControlTiming, DynamicSummary, ReferenceSource,
 };
-use crate::dynamics::{Disturbances, DynamicsParams};
-use crate::error::{check_finite, check_len, Error};
+use crate::dynamics::Disturbances;
+use crate::error::{check_finite, check_len};
 use crate::resolver::Resolver;
-use crate::simulation::Integrator;
 
 /// Where the closed loop's resolver state comes from
 /// (`UrvmClosedLoopParams.reference`).
@@ -82,20 +83,15 @@ unsafe impl Versioned for UrvmClosedLoopParams {
 }
 
 impl UrvmClosedLoopParams {
-    fn paper(n_links: usize) -> Result<Self, Error> {
-        let model = crate::UrvmModel::new(1.0, &vec![1.0; n_links])?;
-        let mut q0 = [0.0; URVM_MAX_DOF];
-        q0[..model.n_dof()].copy_from_slice(&model.paper_initial_state());
+    fn paper(n_links: usize) -> FfiResult<Self> {
+        let (n_dof, q0) = paper_q0(n_links)?;
         let c = ClosedLoopConfig::default();
         Ok(UrvmClosedLoopParams {
             struct_size: std::mem::size_of::<Self>() as u32,
-            integrator: match c.integrator {
-                Integrator::Euler => 0,
-                Integrator::Rk4 => 1,
-            },
+            integrator: integrator_value(c.integrator),
             reference: UrvmReferenceSource::Integrated as u32,
             timing: UrvmControlTiming::Continuous as u32,
-            n_dof: model.n_dof() as u32,
+            n_dof,
             dt: c.dt,
             q0,
             current: c.disturbances.current,
@@ -220,16 +216,7 @@ pub unsafe extern "C" fn urvm_closed_loop_params_default(
     n_links: usize,
 ) -> UrvmStatus {
     call("urvm_closed_loop_params_default", || unsafe {
-        let size = check_versioned_out(params, "params")?;
-        if n_links == 0 || n_links > URVM_MAX_LINKS {
-            return Err(Error::invalid(
-                "n_links",
-                format!("must be in 1..={URVM_MAX_LINKS}, got {n_links}"),
-            )
-            .into());
-        }
-        write_versioned(params, size, UrvmClosedLoopParams::paper(n_links)?);
-        Ok(())
+        write_params_default(params, n_links, UrvmClosedLoopParams::paper)
     })
 }
 
@@ -252,92 +239,44 @@ pub unsafe extern "C" fn urvm_closed_loop_create(
     closed_loop_out: *mut *mut UrvmClosedLoop,
 ) -> UrvmStatus {
     call("urvm_closed_loop_create", || unsafe {
-        write_value(closed_loop_out, "closed_loop_out", std::ptr::null_mut())?;
-        let m = with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        let traj = with_ref(trajectory, "trajectory", |t| Ok(t.trajectory().clone()))?;
-        let n = m.n_dof();
-        let rp = read_versioned(
-            resolver_params,
-            "resolver_params",
-            UrvmResolverParams::paper(m.n_links())?,
-        )?
-        .to_params(&m)?;
-        let plant = read_versioned(
-            plant_params,
-            "plant_params",
-            UrvmDynamicsParams::from_params(&DynamicsParams::for_model(&m)),
-        )?
-        .to_params(&m)?;
-        let controller = read_versioned(
-            controller_params,
-            "controller_params",
-            UrvmControllerParams::defaults(n),
-        )?
-        .to_config(n)?;
-        let p = read_versioned(params, "params", UrvmClosedLoopParams::paper(m.n_links())?)?;
-        check_len("params.n_dof (entries of q0)", n, p.n_dof as usize)?;
-        let integrator = match p.integrator {
-            0 => Integrator::Euler,
-            1 => Integrator::Rk4,
-            v => {
-                return Err(Error::invalid(
-                    "integrator",
-                    format!("{v} is not a UrvmIntegrator value (0, 1)"),
-                )
-                .into())
-            }
-        };
-        let reference = match p.reference {
-            0 => ReferenceSource::Integrated,
-            1 => ReferenceSource::Measured,
-            v => {
-                return Err(Error::invalid(
-                    "reference",
-                    format!("{v} is not a UrvmReferenceSource value (0, 1)"),
-                )
-                .into())
-            }
-        };
-        let timing = match p.timing {
-            0 => ControlTiming::ZeroOrderHold,
-            1 => ControlTiming::Continuous,
-            v => {
-                return Err(Error::invalid(
-                    "timing",
-                    format!("{v} is not a UrvmControlTiming value (0, 1)"),
-                )
-                .into())
-            }
-        };
-        if !p.dt.is_finite() {
-            return Err(Error::NonFinite { what: "params.dt" }.into());
-        }
-        if p.dt <= 0.0 {
-            return Err(Error::invalid("dt", format!("must be > 0, got {}", p.dt)).into());
-        }
-        check_finite("params.q0", &p.q0[..n])?;
-        check_finite("params.current", &p.current)?;
-        check_finite("params.vehicle_wrench", &p.vehicle_wrench)?;
-        let config = ClosedLoopConfig {
-            dt: p.dt,
-            integrator,
-            reference,
-            timing,
-            plant,
-            controller,
-            disturbances: Disturbances {
-                current: p.current,
-                vehicle_wrench: p.vehicle_wrench,
-            },
-        };
-        let resolver = Resolver::new(m, rp)?;
-        let sim = ClosedLoop::new(resolver, traj, &p.q0[..n], config)?;
-        closed_loop_out.write(register(UrvmClosedLoop {
-            header: Header::new(UrvmClosedLoop::MAGIC),
-            sim,
-            steps: 0,
-        }));
-        Ok(())
+        create(closed_loop_out, "closed_loop_out", |header| {
+            let m = copy_model(model)?;
+            let traj = copy_trajectory(trajectory)?;
+            let n = m.n_dof();
+            let rp = UrvmResolverParams::read(resolver_params, "resolver_params", &m)?;
+            let plant = UrvmDynamicsParams::read(plant_params, "plant_params", &m)?;
+            let controller = UrvmControllerParams::read(controller_params, "controller_params", n)?;
+            let p = read_versioned(params, "params", UrvmClosedLoopParams::paper(m.n_links())?)?;
+            check_len("params.n_dof (entries of q0)", n, p.n_dof as usize)?;
+            let integrator = integrator_of(p.integrator)?;
+            let references = [ReferenceSource::Integrated, ReferenceSource::Measured];
+            let reference =
+                enum_value("reference", "UrvmReferenceSource", p.reference, &references)?;
+            let timings = [ControlTiming::ZeroOrderHold, ControlTiming::Continuous];
+            let timing = enum_value("timing", "UrvmControlTiming", p.timing, &timings)?;
+            check_dt("params.dt", p.dt)?;
+            check_finite("params.q0", &p.q0[..n])?;
+            check_finite("params.current", &p.current)?;
+            check_finite("params.vehicle_wrench", &p.vehicle_wrench)?;
+            let config = ClosedLoopConfig {
+                dt: p.dt,
+                integrator,
+                reference,
+                timing,
+                plant,
+                controller,
+                disturbances: Disturbances {
+                    current: p.current,
+                    vehicle_wrench: p.vehicle_wrench,
+                },
+            };
+            let resolver = Resolver::new(m, rp)?;
+            Ok(UrvmClosedLoop {
+                header,
+                sim: ClosedLoop::new(resolver, traj, &p.q0[..n], config)?,
+                steps: 0,
+            })
+        })
     })
 }
 
@@ -356,13 +295,13 @@ pub unsafe extern "C" fn urvm_closed_loop_free(closed_loop: *mut UrvmClosedLoop)
 /// `closed_loop` NULL or a closed-loop handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_closed_loop_reset(closed_loop: *mut UrvmClosedLoop) -> UrvmStatus {
-    call("urvm_closed_loop_reset", || unsafe {
-        with_mut(closed_loop, "closed_loop", |c| {
+    unsafe {
+        call_mut("urvm_closed_loop_reset", closed_loop, "closed_loop", |c| {
             c.sim.reset()?;
             c.steps = 0;
             Ok(())
         })
-    })
+    }
 }
 
 /// Advance one step; `report` (may be NULL) receives what it did. Does not
@@ -376,33 +315,26 @@ pub unsafe extern "C" fn urvm_closed_loop_step(
     closed_loop: *mut UrvmClosedLoop,
     report: *mut UrvmClosedLoopReport,
 ) -> UrvmStatus {
-    call("urvm_closed_loop_step", || unsafe {
-        with_mut(closed_loop, "closed_loop", |c| {
-            let size = if report.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(report, "report")?)
-            };
+    unsafe {
+        call_mut("urvm_closed_loop_step", closed_loop, "closed_loop", |c| {
+            let report = VersionedOut::optional(report, "report")?;
             let st = c.sim.step()?;
             c.steps += 1;
-            if let Some(size) = size {
-                let mut resolver = UrvmDiagnostics::from(&st.kinematic.diagnostics);
-                resolver.struct_size = std::mem::size_of::<UrvmDiagnostics>() as u32;
-                let r = UrvmClosedLoopReport {
-                    struct_size: 0,
-                    n_saturated: st.saturation.count(),
-                    saturated: st.saturation.bits(),
-                    time: st.kinematic.time,
-                    ee_error: st.ee_error,
-                    joint_error: st.joint_error,
-                    power: st.power,
-                    resolver,
-                };
-                write_versioned(report, size, r);
-            }
+            let mut resolver = UrvmDiagnostics::from(&st.kinematic.diagnostics);
+            resolver.struct_size = std::mem::size_of::<UrvmDiagnostics>() as u32;
+            report.write(UrvmClosedLoopReport {
+                struct_size: 0,
+                n_saturated: st.saturation.count(),
+                saturated: st.saturation.bits(),
+                time: st.kinematic.time,
+                ee_error: st.ee_error,
+                joint_error: st.joint_error,
+                power: st.power,
+                resolver,
+            });
             Ok(())
         })
-    })
+    }
 }
 
 /// Step until the simulated time reaches `t_end` (s, rounded to whole steps,
@@ -415,39 +347,15 @@ pub unsafe extern "C" fn urvm_closed_loop_run(
     closed_loop: *mut UrvmClosedLoop,
     t_end: f64,
 ) -> UrvmStatus {
-    call("urvm_closed_loop_run", || unsafe {
-        with_mut(closed_loop, "closed_loop", |c| {
-            if !t_end.is_finite() {
-                return Err(Error::NonFinite { what: "t_end" }.into());
-            }
-            let target = (t_end / c.sim.config().dt).round();
-            if target > crate::simulation::MAX_RUN_STEPS as f64 {
-                return Err(Error::invalid(
-                    "t_end",
-                    format!(
-                        "{t_end} s is more than the {} steps a run may take",
-                        crate::simulation::MAX_RUN_STEPS
-                    ),
-                )
-                .into());
-            }
-            if target < c.steps as f64 {
-                return Err(Error::invalid(
-                    "t_end",
-                    format!(
-                        "must not be before the current time {} s, got {t_end}",
-                        c.sim.time()
-                    ),
-                )
-                .into());
-            }
-            while (c.steps as f64) < target {
+    unsafe {
+        call_mut("urvm_closed_loop_run", closed_loop, "closed_loop", |c| {
+            for _ in 0..steps_until(t_end, c.sim.config().dt, c.steps, c.sim.time())? {
                 c.sim.step()?;
                 c.steps += 1;
             }
             Ok(())
         })
-    })
+    }
 }
 
 /// The current time (s; may be NULL), the plant's state `q`, `qd` and the last
@@ -466,21 +374,24 @@ pub unsafe extern "C" fn urvm_closed_loop_get_state(
     tau: *mut f64,
     tau_len: usize,
 ) -> UrvmStatus {
-    call("urvm_closed_loop_get_state", || unsafe {
-        with_ref(closed_loop, "closed_loop", |c| {
-            let n = c.sim.tau().len();
-            check_out(q, q_len, n, "q")?;
-            check_out(qd, qd_len, n, "qd")?;
-            check_out(tau, tau_len, n, "tau")?;
-            if !time_out.is_null() {
-                write_value(time_out, "time_out", c.sim.time())?;
-            }
-            write_out(q, c.sim.plant().q());
-            write_out(qd, c.sim.plant().qd());
-            write_out(tau, c.sim.tau());
-            Ok(())
-        })
-    })
+    unsafe {
+        call_ref(
+            "urvm_closed_loop_get_state",
+            closed_loop,
+            "closed_loop",
+            |c| {
+                let n = c.sim.tau().len();
+                check_out(q, q_len, n, "q")?;
+                check_out(qd, qd_len, n, "qd")?;
+                check_out(tau, tau_len, n, "tau")?;
+                write_optional_value(time_out, "time_out", c.sim.time())?;
+                write_out(q, c.sim.plant().q());
+                write_out(qd, c.sim.plant().qd());
+                write_out(tau, c.sim.tau());
+                Ok(())
+            },
+        )
+    }
 }
 
 /// The figures of merit of the run so far (equal to those of
@@ -494,13 +405,18 @@ pub unsafe extern "C" fn urvm_closed_loop_summary(
     closed_loop: *const UrvmClosedLoop,
     summary: *mut UrvmDynamicSummary,
 ) -> UrvmStatus {
-    call("urvm_closed_loop_summary", || unsafe {
-        with_ref(closed_loop, "closed_loop", |c| {
-            let size = check_versioned_out(summary, "summary")?;
-            write_versioned(summary, size, UrvmDynamicSummary::from(&c.sim.summary()));
-            Ok(())
-        })
-    })
+    unsafe {
+        call_ref(
+            "urvm_closed_loop_summary",
+            closed_loop,
+            "closed_loop",
+            |c| {
+                let out = VersionedOut::new(summary, "summary")?;
+                out.write(UrvmDynamicSummary::from(&c.sim.summary()));
+                Ok(())
+            },
+        )
+    }
 }
 
 /// Replace the disturbances acting on the plant (NULL: none).
@@ -512,11 +428,15 @@ pub unsafe extern "C" fn urvm_closed_loop_set_disturbances(
     closed_loop: *mut UrvmClosedLoop,
     disturbances: *const UrvmDisturbances,
 ) -> UrvmStatus {
-    call("urvm_closed_loop_set_disturbances", || unsafe {
-        with_mut(closed_loop, "closed_loop", |c| {
-            let d = read_disturbances(disturbances)?;
-            c.sim.set_disturbances(d)?;
-            Ok(())
-        })
-    })
+    unsafe {
+        call_mut(
+            "urvm_closed_loop_set_disturbances",
+            closed_loop,
+            "closed_loop",
+            |c| {
+                c.sim.set_disturbances(read_disturbances(disturbances)?)?;
+                Ok(())
+            },
+        )
+    }
 }

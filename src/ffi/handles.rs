@@ -41,7 +41,7 @@ pub(crate) struct Header {
 }
 
 impl Header {
-    pub(crate) fn new(magic: u64) -> Self {
+    fn new(magic: u64) -> Self {
         Header {
             magic: AtomicU64::new(magic),
             failed: AtomicBool::new(false),
@@ -60,7 +60,7 @@ pub(crate) trait Handle: Sized + 'static {
 }
 
 /// Box `h`, register it and return its pointer.
-pub(crate) fn register<H: Handle>(h: H) -> *mut H {
+fn register<H: Handle>(h: H) -> *mut H {
     let p = Box::into_raw(Box::new(h));
     live().insert(p as usize, H::KIND);
     p

@@ -3,17 +3,17 @@
 //! figures of merit.
 
 use super::args::{
-    check_out, check_versioned_out, read_into, read_versioned, write_out, write_value,
-    write_versioned, Versioned,
+    check_dt, check_out, enum_value, read_into, read_versioned, write_optional_value, write_out,
+    write_params_default, write_value, Versioned, VersionedOut,
 };
-use super::handles::{register, release, with_mut, with_ref, Handle, Header};
-use super::kinematics::UrvmModel;
+use super::handles::{call_mut, call_ref, create, release, with_ref, Handle, Header};
+use super::kinematics::{copy_model, UrvmModel};
 use super::resolver::{UrvmDiagnostics, UrvmResolverParams};
 use super::status::{call, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
 use crate::error::{check_len, Error};
 use crate::resolver::Resolver;
-use crate::simulation::{History, Integrator, KinematicLoop, StepInfo, Summary};
+use crate::simulation::{History, Integrator, KinematicLoop, StepInfo, Summary, MAX_RUN_STEPS};
 use crate::trajectory::Trajectory;
 
 /// An end-effector reference: waypoints joined by cubic segments with zero
@@ -21,12 +21,6 @@ use crate::trajectory::Trajectory;
 pub struct UrvmTrajectory {
     header: Header,
     traj: Trajectory,
-}
-
-impl UrvmTrajectory {
-    pub(crate) fn trajectory(&self) -> &Trajectory {
-        &self.traj
-    }
 }
 
 impl Handle for UrvmTrajectory {
@@ -37,13 +31,13 @@ impl Handle for UrvmTrajectory {
     }
 }
 
-fn new_trajectory(traj: Trajectory, out: *mut *mut UrvmTrajectory) {
-    let h = register(UrvmTrajectory {
-        header: Header::new(UrvmTrajectory::MAGIC),
-        traj,
-    });
-    // SAFETY: checked writable by the caller of this helper.
-    unsafe { out.write(h) };
+/// A copy of the trajectory of the handle `trajectory` (the argument
+/// `trajectory`).
+///
+/// # Safety
+/// `trajectory` NULL or a pointer this library returned.
+pub(crate) unsafe fn copy_trajectory(trajectory: *const UrvmTrajectory) -> FfiResult<Trajectory> {
+    unsafe { with_ref(trajectory, "trajectory", |t| Ok(t.traj.clone())) }
 }
 
 /// Create a trajectory through `waypoints` (`[x0, y0, x1, y1, ...]`, m, world;
@@ -62,20 +56,23 @@ pub unsafe extern "C" fn urvm_trajectory_create(
     trajectory_out: *mut *mut UrvmTrajectory,
 ) -> UrvmStatus {
     call("urvm_trajectory_create", || unsafe {
-        write_value(trajectory_out, "trajectory_out", std::ptr::null_mut())?;
-        let expected = durations_len
-            .checked_add(1)
-            .and_then(|w| w.checked_mul(2))
-            .ok_or_else(|| Error::invalid("durations_len", "too large"))?;
-        let mut w = vec![0.0; expected];
-        read_into(&mut w, waypoints, waypoints_len, "waypoints")?;
-        let mut d = vec![0.0; durations_len];
-        if durations_len > 0 {
-            read_into(&mut d, durations, durations_len, "durations")?;
-        }
-        let pts: Vec<[f64; 2]> = w.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-        new_trajectory(Trajectory::new(&pts, &d)?, trajectory_out);
-        Ok(())
+        create(trajectory_out, "trajectory_out", |header| {
+            let expected = durations_len
+                .checked_add(1)
+                .and_then(|w| w.checked_mul(2))
+                .ok_or_else(|| Error::invalid("durations_len", "too large"))?;
+            let mut w = vec![0.0; expected];
+            read_into(&mut w, waypoints, waypoints_len, "waypoints")?;
+            let mut d = vec![0.0; durations_len];
+            if durations_len > 0 {
+                read_into(&mut d, durations, durations_len, "durations")?;
+            }
+            let pts: Vec<[f64; 2]> = w.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+            Ok(UrvmTrajectory {
+                header,
+                traj: Trajectory::new(&pts, &d)?,
+            })
+        })
     })
 }
 
@@ -92,14 +89,17 @@ pub unsafe extern "C" fn urvm_trajectory_create_paper(
     trajectory_out: *mut *mut UrvmTrajectory,
 ) -> UrvmStatus {
     call("urvm_trajectory_create_paper", || unsafe {
-        write_value(trajectory_out, "trajectory_out", std::ptr::null_mut())?;
-        let m = with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        if !duration.is_finite() {
-            return Err(Error::NonFinite { what: "duration" }.into());
-        }
-        let fk = m.forward_kinematics(&m.paper_initial_state());
-        new_trajectory(Trajectory::paper([fk[0], fk[1]], duration)?, trajectory_out);
-        Ok(())
+        create(trajectory_out, "trajectory_out", |header| {
+            let m = copy_model(model)?;
+            if !duration.is_finite() {
+                return Err(Error::NonFinite { what: "duration" }.into());
+            }
+            let fk = m.forward_kinematics(&m.paper_initial_state());
+            Ok(UrvmTrajectory {
+                header,
+                traj: Trajectory::paper([fk[0], fk[1]], duration)?,
+            })
+        })
     })
 }
 
@@ -129,8 +129,8 @@ pub unsafe extern "C" fn urvm_trajectory_sample(
     acceleration: *mut f64,
     acceleration_len: usize,
 ) -> UrvmStatus {
-    call("urvm_trajectory_sample", || unsafe {
-        with_ref(trajectory, "trajectory", |tr| {
+    unsafe {
+        call_ref("urvm_trajectory_sample", trajectory, "trajectory", |tr| {
             if !t.is_finite() {
                 return Err(Error::NonFinite { what: "t" }.into());
             }
@@ -143,7 +143,7 @@ pub unsafe extern "C" fn urvm_trajectory_sample(
             write_out(acceleration, &s.acceleration);
             Ok(())
         })
-    })
+    }
 }
 
 /// Total duration of a trajectory (s).
@@ -155,11 +155,11 @@ pub unsafe extern "C" fn urvm_trajectory_duration(
     trajectory: *const UrvmTrajectory,
     duration_out: *mut f64,
 ) -> UrvmStatus {
-    call("urvm_trajectory_duration", || unsafe {
-        with_ref(trajectory, "trajectory", |tr| {
+    unsafe {
+        call_ref("urvm_trajectory_duration", trajectory, "trajectory", |tr| {
             write_value(duration_out, "duration_out", tr.traj.duration())
         })
-    })
+    }
 }
 
 /// Fixed-step integrators of the kinematic simulation.
@@ -170,6 +170,54 @@ pub enum UrvmIntegrator {
     Euler = 0,
     /// Classical 4th-order Runge-Kutta.
     Rk4 = 1,
+}
+
+/// The integrator of a `UrvmIntegrator` value (the field `integrator`).
+pub(crate) fn integrator_of(v: u32) -> FfiResult<Integrator> {
+    let values = [Integrator::Euler, Integrator::Rk4];
+    enum_value("integrator", "UrvmIntegrator", v, &values)
+}
+
+/// The `UrvmIntegrator` value of an integrator.
+pub(crate) fn integrator_value(i: Integrator) -> u32 {
+    match i {
+        Integrator::Euler => UrvmIntegrator::Euler as u32,
+        Integrator::Rk4 => UrvmIntegrator::Rk4 as u32,
+    }
+}
+
+/// The paper's initial state for an arm of `n_links`: `n_dof` and `q0` padded
+/// to `URVM_MAX_DOF` (the `q0` field of the params structs).
+pub(crate) fn paper_q0(n_links: usize) -> FfiResult<(u32, [f64; URVM_MAX_DOF])> {
+    let model = crate::UrvmModel::new(1.0, &vec![1.0; n_links])?;
+    let mut q0 = [0.0; URVM_MAX_DOF];
+    q0[..model.n_dof()].copy_from_slice(&model.paper_initial_state());
+    Ok((model.n_dof() as u32, q0))
+}
+
+/// The number of steps from step `steps` (at `time`) to `t_end` for a run
+/// with step `dt`: `t_end` is rounded to whole steps, and must be finite, not
+/// before `time` and at most `MAX_RUN_STEPS` steps from 0.
+pub(crate) fn steps_until(t_end: f64, dt: f64, steps: u64, time: f64) -> FfiResult<u64> {
+    if !t_end.is_finite() {
+        return Err(Error::NonFinite { what: "t_end" }.into());
+    }
+    let target = (t_end / dt).round();
+    if target > MAX_RUN_STEPS as f64 {
+        return Err(Error::invalid(
+            "t_end",
+            format!("{t_end} s is more than the {MAX_RUN_STEPS} steps a run may take"),
+        )
+        .into());
+    }
+    if target < steps as f64 {
+        return Err(Error::invalid(
+            "t_end",
+            format!("must not be before the current time {time} s, got {t_end}"),
+        )
+        .into());
+    }
+    Ok(target as u64 - steps)
 }
 
 /// Settings of a kinematic simulation; `urvm_simulation_params_default` gives
@@ -203,13 +251,11 @@ unsafe impl Versioned for UrvmSimulationParams {
 
 impl UrvmSimulationParams {
     fn paper(n_links: usize) -> FfiResult<Self> {
-        let model = crate::UrvmModel::new(1.0, &vec![1.0; n_links])?;
-        let mut q0 = [0.0; URVM_MAX_DOF];
-        q0[..model.n_dof()].copy_from_slice(&model.paper_initial_state());
+        let (n_dof, q0) = paper_q0(n_links)?;
         Ok(UrvmSimulationParams {
             struct_size: std::mem::size_of::<Self>() as u32,
             integrator: UrvmIntegrator::Rk4 as u32,
-            n_dof: model.n_dof() as u32,
+            n_dof,
             dt: 1e-3,
             record_horizon: 12.0,
             q0,
@@ -350,16 +396,7 @@ pub unsafe extern "C" fn urvm_simulation_params_default(
     n_links: usize,
 ) -> UrvmStatus {
     call("urvm_simulation_params_default", || unsafe {
-        let size = check_versioned_out(params, "params")?;
-        if n_links == 0 || n_links > URVM_MAX_LINKS {
-            return Err(Error::invalid(
-                "n_links",
-                format!("must be in 1..={URVM_MAX_LINKS}, got {n_links}"),
-            )
-            .into());
-        }
-        write_versioned(params, size, UrvmSimulationParams::paper(n_links)?);
-        Ok(())
+        write_params_default(params, n_links, UrvmSimulationParams::paper)
     })
 }
 
@@ -378,58 +415,41 @@ pub unsafe extern "C" fn urvm_simulation_create(
     simulation_out: *mut *mut UrvmSimulation,
 ) -> UrvmStatus {
     call("urvm_simulation_create", || unsafe {
-        write_value(simulation_out, "simulation_out", std::ptr::null_mut())?;
-        let m = with_ref(model, "model", |m| Ok(m.model.clone()))?;
-        let traj = with_ref(trajectory, "trajectory", |t| Ok(t.traj.clone()))?;
-        let rp = read_versioned(
-            resolver_params,
-            "resolver_params",
-            UrvmResolverParams::paper(m.n_links())?,
-        )?
-        .to_params(&m)?;
-        let sp = read_versioned(params, "params", UrvmSimulationParams::paper(m.n_links())?)?;
-        let n = m.n_dof();
-        check_len("params.n_dof (entries of q0)", n, sp.n_dof as usize)?;
-        let integrator = match sp.integrator {
-            0 => Integrator::Euler,
-            1 => Integrator::Rk4,
-            v => {
-                return Err(Error::invalid(
-                    "integrator",
-                    format!("{v} is not a UrvmIntegrator value (0, 1)"),
-                )
-                .into())
+        create(simulation_out, "simulation_out", |header| {
+            let m = copy_model(model)?;
+            let traj = copy_trajectory(trajectory)?;
+            let rp = UrvmResolverParams::read(resolver_params, "resolver_params", &m)?;
+            let sp = read_versioned(params, "params", UrvmSimulationParams::paper(m.n_links())?)?;
+            let n = m.n_dof();
+            check_len("params.n_dof (entries of q0)", n, sp.n_dof as usize)?;
+            let integrator = integrator_of(sp.integrator)?;
+            if !(sp.dt.is_finite() && sp.record_horizon.is_finite()) {
+                return Err(Error::NonFinite {
+                    what: "params (dt, record_horizon)",
+                }
+                .into());
             }
-        };
-        if !(sp.dt.is_finite() && sp.record_horizon.is_finite()) {
-            return Err(Error::NonFinite {
-                what: "params (dt, record_horizon)",
+            check_dt("params.dt", sp.dt)?;
+            if !(0.0..=1e7).contains(&(sp.record_horizon / sp.dt)) {
+                return Err(
+                    Error::invalid("record_horizon", "must be >= 0 and at most 1e7 steps").into(),
+                );
             }
-            .into());
-        }
-        if sp.dt <= 0.0 {
-            return Err(Error::invalid("dt", format!("must be > 0, got {}", sp.dt)).into());
-        }
-        if !(0.0..=1e7).contains(&(sp.record_horizon / sp.dt)) {
-            return Err(
-                Error::invalid("record_horizon", "must be >= 0 and at most 1e7 steps").into(),
-            );
-        }
-        let reserve_rows = (sp.record_horizon / sp.dt).ceil() as usize + 1;
-        let resolver = Resolver::new(m, rp)?;
-        let sim = KinematicLoop::new(resolver, traj.clone(), &sp.q0[..n], sp.dt, integrator)?;
-        let mut s = UrvmSimulation {
-            header: Header::new(UrvmSimulation::MAGIC),
-            history: History::new(0),
-            sim,
-            traj,
-            q_before: vec![0.0; n],
-            steps: 0,
-            reserve_rows,
-        };
-        s.history = s.fresh_history();
-        simulation_out.write(register(s));
-        Ok(())
+            let reserve_rows = (sp.record_horizon / sp.dt).ceil() as usize + 1;
+            let resolver = Resolver::new(m, rp)?;
+            let sim = KinematicLoop::new(resolver, traj.clone(), &sp.q0[..n], sp.dt, integrator)?;
+            let mut s = UrvmSimulation {
+                header,
+                history: History::new(0),
+                sim,
+                traj,
+                q_before: vec![0.0; n],
+                steps: 0,
+                reserve_rows,
+            };
+            s.history = s.fresh_history();
+            Ok(s)
+        })
     })
 }
 
@@ -448,14 +468,14 @@ pub unsafe extern "C" fn urvm_simulation_free(simulation: *mut UrvmSimulation) -
 /// `simulation` NULL or a simulation handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_simulation_reset(simulation: *mut UrvmSimulation) -> UrvmStatus {
-    call("urvm_simulation_reset", || unsafe {
-        with_mut(simulation, "simulation", |s| {
+    unsafe {
+        call_mut("urvm_simulation_reset", simulation, "simulation", |s| {
             s.sim.reset();
             s.history = s.fresh_history();
             s.steps = 0;
             Ok(())
         })
-    })
+    }
 }
 
 /// Advance one step along the trajectory; `diagnostics` (may be NULL) receives
@@ -469,20 +489,14 @@ pub unsafe extern "C" fn urvm_simulation_step(
     simulation: *mut UrvmSimulation,
     diagnostics: *mut UrvmDiagnostics,
 ) -> UrvmStatus {
-    call("urvm_simulation_step", || unsafe {
-        with_mut(simulation, "simulation", |s| {
-            let dsize = if diagnostics.is_null() {
-                None
-            } else {
-                Some(check_versioned_out(diagnostics, "diagnostics")?)
-            };
+    unsafe {
+        call_mut("urvm_simulation_step", simulation, "simulation", |s| {
+            let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
             let info = s.step()?;
-            if let Some(size) = dsize {
-                write_versioned(diagnostics, size, UrvmDiagnostics::from(&info.diagnostics));
-            }
+            diagnostics.write(UrvmDiagnostics::from(&info.diagnostics));
             Ok(())
         })
-    })
+    }
 }
 
 /// Step until the simulated time reaches `t_end` (s, rounded to whole steps,
@@ -495,38 +509,14 @@ pub unsafe extern "C" fn urvm_simulation_run(
     simulation: *mut UrvmSimulation,
     t_end: f64,
 ) -> UrvmStatus {
-    call("urvm_simulation_run", || unsafe {
-        with_mut(simulation, "simulation", |s| {
-            if !t_end.is_finite() {
-                return Err(Error::NonFinite { what: "t_end" }.into());
-            }
-            let target = (t_end / s.sim.dt()).round();
-            if target > crate::simulation::MAX_RUN_STEPS as f64 {
-                return Err(Error::invalid(
-                    "t_end",
-                    format!(
-                        "{t_end} s is more than the {} steps a run may take",
-                        crate::simulation::MAX_RUN_STEPS
-                    ),
-                )
-                .into());
-            }
-            if target < s.steps as f64 {
-                return Err(Error::invalid(
-                    "t_end",
-                    format!(
-                        "must not be before the current time {} s, got {t_end}",
-                        s.sim.time()
-                    ),
-                )
-                .into());
-            }
-            while (s.steps as f64) < target {
+    unsafe {
+        call_mut("urvm_simulation_run", simulation, "simulation", |s| {
+            for _ in 0..steps_until(t_end, s.sim.dt(), s.steps, s.sim.time())? {
                 s.step()?;
             }
             Ok(())
         })
-    })
+    }
 }
 
 /// The current time (s, may be NULL), state `q` (`q_len = n_dof`) and the
@@ -544,19 +534,17 @@ pub unsafe extern "C" fn urvm_simulation_get_state(
     qdot: *mut f64,
     qdot_len: usize,
 ) -> UrvmStatus {
-    call("urvm_simulation_get_state", || unsafe {
-        with_ref(simulation, "simulation", |s| {
+    unsafe {
+        call_ref("urvm_simulation_get_state", simulation, "simulation", |s| {
             let n = s.q_before.len();
             check_out(q, q_len, n, "q")?;
             check_out(qdot, qdot_len, n, "qdot")?;
-            if !time_out.is_null() {
-                write_value(time_out, "time_out", s.sim.time())?;
-            }
+            write_optional_value(time_out, "time_out", s.sim.time())?;
             write_out(q, s.sim.state());
             write_out(qdot, s.sim.qdot());
             Ok(())
         })
-    })
+    }
 }
 
 /// The figures of merit of the run so far, equal to those of `urvm simulate`
@@ -571,14 +559,38 @@ pub unsafe extern "C" fn urvm_simulation_summary(
     simulation: *const UrvmSimulation,
     summary: *mut UrvmSummary,
 ) -> UrvmStatus {
-    call("urvm_simulation_summary", || unsafe {
-        with_ref(simulation, "simulation", |s| {
-            let size = check_versioned_out(summary, "summary")?;
-            let sum = s.summary()?;
-            write_versioned(summary, size, UrvmSummary::from(&sum));
+    unsafe {
+        call_ref("urvm_simulation_summary", simulation, "simulation", |s| {
+            let out = VersionedOut::new(summary, "summary")?;
+            out.write(UrvmSummary::from(&s.summary()?));
             Ok(())
         })
-    })
+    }
 }
 
 const _: () = assert!(URVM_MAX_DOF == URVM_MAX_LINKS + 3);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ffi::status::FfiError;
+
+    #[test]
+    fn a_run_takes_the_whole_steps_to_t_end_and_refuses_the_past() {
+        assert_eq!(steps_until(1.0, 0.1, 4, 0.4), Ok(6));
+        assert_eq!(steps_until(0.4, 0.1, 4, 0.4), Ok(0));
+        assert_eq!(steps_until(-0.0, 0.1, 0, 0.0), Ok(0));
+        assert_eq!(
+            steps_until(0.3, 0.1, 4, 0.4),
+            Err(FfiError::Core(Error::invalid(
+                "t_end",
+                "must not be before the current time 0.4 s, got 0.3"
+            )))
+        );
+        assert_eq!(
+            steps_until(f64::INFINITY, 0.1, 0, 0.0),
+            Err(FfiError::Core(Error::NonFinite { what: "t_end" }))
+        );
+        assert!(steps_until(1e12, 1e-3, 0, 0.0).is_err());
+    }
+}
