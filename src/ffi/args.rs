@@ -127,10 +127,14 @@ pub(crate) unsafe trait Versioned: Copy {
     const NAME: &'static str;
     /// The sizes of the versions this library accepts, oldest first (the last
     /// one is `size_of::<Self>()`). A newer field is appended at the end, and a
-    /// caller of an older version gets the default for it.
-    const KNOWN_SIZES: &'static [usize];
+    /// caller of an older version gets the default for it. By default only
+    /// the current version.
+    const KNOWN_SIZES: &'static [usize] = &[size_of::<Self>()];
     /// Set the struct_size field.
-    fn set_struct_size(&mut self, size: u32);
+    fn set_struct_size(&mut self, size: u32) {
+        // SAFETY: the struct starts with the u32 struct_size (trait contract).
+        unsafe { (self as *mut Self).cast::<u32>().write(size) };
+    }
 }
 
 /// The `struct_size` of the caller's struct `ptr`, checked to be one this
@@ -281,4 +285,71 @@ pub(crate) fn enum_value<T: Copy>(
         .into());
     };
     Ok(value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Clone, Copy, Default)]
+    #[repr(C)]
+    struct Probe {
+        struct_size: u32,
+        x: f64,
+    }
+    // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
+    unsafe impl Versioned for Probe {
+        const NAME: &'static str = "Probe";
+    }
+
+    #[test]
+    fn versioned_out_writes_the_callers_size_and_an_optional_null_is_skipped() {
+        let mut p = Probe {
+            struct_size: size_of::<Probe>() as u32,
+            x: 0.0,
+        };
+        let out = unsafe { VersionedOut::new(&mut p, "p") }.unwrap();
+        unsafe {
+            out.write(Probe {
+                struct_size: 0,
+                x: 2.5,
+            })
+        };
+        assert_eq!((p.struct_size as usize, p.x), (size_of::<Probe>(), 2.5));
+        let none = unsafe { VersionedOut::<Probe>::optional(std::ptr::null_mut(), "p") };
+        unsafe { none.unwrap().write(Probe::default()) };
+        let mut bad = Probe {
+            struct_size: 3,
+            x: 1.0,
+        };
+        assert!(matches!(
+            unsafe { VersionedOut::optional(&mut bad, "p") },
+            Err(FfiError::Version { got: 3, .. })
+        ));
+        assert_eq!(
+            unsafe { VersionedOut::<Probe>::new(std::ptr::null_mut(), "p") }.err(),
+            Some(FfiError::Null("p"))
+        );
+    }
+
+    #[test]
+    fn enum_values_and_steps_are_checked_with_the_documented_messages() {
+        assert_eq!(enum_value("f", "E", 1, &['a', 'b']), Ok('b'));
+        let e = enum_value("f", "E", 2, &['a', 'b']).unwrap_err();
+        assert_eq!(
+            e,
+            FfiError::Core(Error::invalid("f", "2 is not a E value (0, 1)"))
+        );
+        assert_eq!(check_dt("params.dt", 1e-3), Ok(()));
+        assert_eq!(
+            check_dt("params.dt", f64::NAN),
+            Err(FfiError::Core(Error::NonFinite { what: "params.dt" }))
+        );
+        assert_eq!(
+            check_dt("params.dt", 0.0),
+            Err(FfiError::Core(Error::invalid("dt", "must be > 0, got 0")))
+        );
+        assert!(check_n_links(1).is_ok() && check_n_links(URVM_MAX_LINKS).is_ok());
+        assert!(check_n_links(0).is_err() && check_n_links(URVM_MAX_LINKS + 1).is_err());
+    }
 }

@@ -76,10 +76,6 @@ pub struct UrvmClosedLoopParams {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmClosedLoopParams {
     const NAME: &'static str = "UrvmClosedLoopParams";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmClosedLoopParams>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl UrvmClosedLoopParams {
@@ -126,10 +122,6 @@ pub struct UrvmClosedLoopReport {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmClosedLoopReport {
     const NAME: &'static str = "UrvmClosedLoopReport";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmClosedLoopReport>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 /// Running figures of merit of a closed-loop run (as printed by
@@ -166,10 +158,6 @@ pub struct UrvmDynamicSummary {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDynamicSummary {
     const NAME: &'static str = "UrvmDynamicSummary";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmDynamicSummary>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl From<&DynamicSummary> for UrvmDynamicSummary {

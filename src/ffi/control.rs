@@ -48,10 +48,6 @@ pub struct UrvmControllerParams {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmControllerParams {
     const NAME: &'static str = "UrvmControllerParams";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmControllerParams>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl UrvmControllerParams {
@@ -149,10 +145,6 @@ pub struct UrvmControlReport {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmControlReport {
     const NAME: &'static str = "UrvmControlReport";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmControlReport>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl UrvmControlReport {

@@ -149,10 +149,6 @@ pub struct UrvmDynamicsParams {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDynamicsParams {
     const NAME: &'static str = "UrvmDynamicsParams";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmDynamicsParams>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl UrvmDynamicsParams {
@@ -237,10 +233,6 @@ pub struct UrvmDisturbances {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDisturbances {
     const NAME: &'static str = "UrvmDisturbances";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmDisturbances>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 /// Read optional disturbances (NULL: none), checked finite.

@@ -42,10 +42,6 @@ pub struct UrvmModelParams {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmModelParams {
     const NAME: &'static str = "UrvmModelParams";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmModelParams>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl UrvmModelParams {
@@ -92,10 +88,6 @@ pub struct UrvmMobility {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmMobility {
     const NAME: &'static str = "UrvmMobility";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmMobility>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 /// An immutable URVM geometry. Read-only after creation: one model may be used

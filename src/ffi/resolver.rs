@@ -116,10 +116,6 @@ pub struct UrvmResolverParams {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmResolverParams {
     const NAME: &'static str = "UrvmResolverParams";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmResolverParams>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl UrvmResolverParams {
@@ -260,10 +256,6 @@ pub struct UrvmDiagnostics {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDiagnostics {
     const NAME: &'static str = "UrvmDiagnostics";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmDiagnostics>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl From<&Diagnostics> for UrvmDiagnostics {

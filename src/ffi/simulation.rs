@@ -243,10 +243,6 @@ pub struct UrvmSimulationParams {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmSimulationParams {
     const NAME: &'static str = "UrvmSimulationParams";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmSimulationParams>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl UrvmSimulationParams {
@@ -298,10 +294,6 @@ pub struct UrvmSummary {
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmSummary {
     const NAME: &'static str = "UrvmSummary";
-    const KNOWN_SIZES: &'static [usize] = &[std::mem::size_of::<UrvmSummary>()];
-    fn set_struct_size(&mut self, size: u32) {
-        self.struct_size = size;
-    }
 }
 
 impl From<&Summary> for UrvmSummary {
