@@ -162,15 +162,21 @@ pub(crate) fn last_error_ptr() -> *const c_char {
     LAST_ERROR.with(|e| e.borrow().as_ptr())
 }
 
-/// The text of a panic payload.
-pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+/// The text of a panic payload: its message (a `&str` or a `String`), else
+/// `fallback`. Shared with the FMU's functions.
+pub(crate) fn panic_text_or(payload: &(dyn std::any::Any + Send), fallback: &str) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
         (*s).to_string()
     } else if let Some(s) = payload.downcast_ref::<String>() {
         s.clone()
     } else {
-        "unknown panic payload".to_string()
+        fallback.to_string()
     }
+}
+
+/// The text of a panic payload.
+pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    panic_text_or(payload, "unknown panic payload")
 }
 
 /// Run the body of the entry point `function`: a panic is caught and becomes

@@ -16,13 +16,7 @@ use super::types::*;
 use super::xml::guid;
 
 fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "panic".to_string()
-    }
+    crate::ffi::status::panic_text_or(p, "panic")
 }
 
 /// Run `f` on the instance behind `c`, catching panics.
@@ -315,8 +309,11 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 // Getting and setting variable values
 // ---------------------------------------------------------------------------
 
-macro_rules! getter {
-    ($(#[$doc:meta])* $name:ident, $t:ty, $method:ident) => {
+/// `fmi2Get*`/`fmi2Set*` of one type: check `vr[]` and `value[]` (read-only
+/// for a setter, `slice`, writable for a getter, `slice_mut`) for NULL, then
+/// the `Instance` method.
+macro_rules! accessor {
+    ($(#[$doc:meta])* $name:ident, $ptr:ty, $slice:ident, $method:ident) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -326,71 +323,45 @@ macro_rules! getter {
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
-            value: *mut $t,
+            value: $ptr,
         ) -> fmi2Status {
             with_instance(c, stringify!($name), |i| {
                 let Some(vrs) = slice(vr, nvr) else {
                     return null_arg(i, stringify!($name), "vr[]");
                 };
-                let Some(out) = slice_mut(value, nvr) else {
+                let Some(values) = $slice(value, nvr) else {
                     return null_arg(i, stringify!($name), "value[]");
                 };
-                i.$method(vrs, out)
+                i.$method(vrs, values)
             })
         }
     };
 }
 
-macro_rules! setter {
-    ($(#[$doc:meta])* $name:ident, $t:ty, $method:ident) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// `c` is a live component; `vr` and `value` hold `nvr` elements.
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *const $t,
-        ) -> fmi2Status {
-            with_instance(c, stringify!($name), |i| {
-                let Some(vrs) = slice(vr, nvr) else {
-                    return null_arg(i, stringify!($name), "vr[]");
-                };
-                let Some(vals) = slice(value, nvr) else {
-                    return null_arg(i, stringify!($name), "value[]");
-                };
-                i.$method(vrs, vals)
-            })
-        }
-    };
-}
-
-getter!(
+accessor!(
     /// `fmi2GetReal`.
-    fmi2GetReal, fmi2Real, get_real
+    fmi2GetReal, *mut fmi2Real, slice_mut, get_real
 );
-getter!(
+accessor!(
     /// `fmi2GetInteger` (Integer and Enumeration variables).
-    fmi2GetInteger, fmi2Integer, get_integer
+    fmi2GetInteger, *mut fmi2Integer, slice_mut, get_integer
 );
-getter!(
+accessor!(
     /// `fmi2GetBoolean`.
-    fmi2GetBoolean, fmi2Boolean, get_boolean
+    fmi2GetBoolean, *mut fmi2Boolean, slice_mut, get_boolean
 );
-setter!(
+accessor!(
     /// `fmi2SetReal`: NaN, infinite or out-of-range values are refused
     /// (`fmi2Error`, logged, nothing set).
-    fmi2SetReal, fmi2Real, set_real
+    fmi2SetReal, *const fmi2Real, slice, set_real
 );
-setter!(
+accessor!(
     /// `fmi2SetInteger` (Integer and Enumeration variables).
-    fmi2SetInteger, fmi2Integer, set_integer
+    fmi2SetInteger, *const fmi2Integer, slice, set_integer
 );
-setter!(
+accessor!(
     /// `fmi2SetBoolean`.
-    fmi2SetBoolean, fmi2Boolean, set_boolean
+    fmi2SetBoolean, *const fmi2Boolean, slice, set_boolean
 );
 
 /// `fmi2GetString`: the FMU has no String variables.
