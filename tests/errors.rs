@@ -403,3 +403,86 @@ fn the_program_exits_with_status_2_and_prints_the_error() {
         );
     }
 }
+
+/// The C API's two loop constructors name the same culprit for the same bad
+/// field: a non-finite entry of `params.q0`, a non-finite or non-positive
+/// `params.dt`.
+#[test]
+fn c_loop_constructors_name_params_q0_and_params_dt() {
+    use std::ffi::CStr;
+    use std::ptr::null_mut;
+    use urvm::ffi::*;
+    fn size<T>() -> u32 {
+        std::mem::size_of::<T>() as u32
+    }
+    fn refused(s: UrvmStatus, status: UrvmStatus, words: &[&str]) {
+        // SAFETY: the message is a NUL-terminated string owned by the library.
+        let msg = unsafe { CStr::from_ptr(urvm_last_error_message()) }
+            .to_string_lossy()
+            .into_owned();
+        assert_eq!(s, status, "{msg}");
+        for w in words {
+            assert!(msg.contains(w), "message `{msg}` does not mention `{w}`");
+        }
+    }
+    // SAFETY: every struct is sized and filled by its `*_default`; handles are
+    // created, used and freed here.
+    unsafe {
+        let mut mp: UrvmModelParams = std::mem::zeroed();
+        mp.struct_size = size::<UrvmModelParams>();
+        assert_eq!(urvm_model_params_default(&mut mp), UrvmStatus::Ok);
+        let mut model = null_mut();
+        assert_eq!(urvm_model_create(&mp, &mut model), UrvmStatus::Ok);
+        let mut traj = null_mut();
+        assert_eq!(
+            urvm_trajectory_create_paper(model, 10.0, &mut traj),
+            UrvmStatus::Ok
+        );
+        let mut rp: UrvmResolverParams = std::mem::zeroed();
+        rp.struct_size = size::<UrvmResolverParams>();
+        assert_eq!(urvm_resolver_params_default(&mut rp, 3), UrvmStatus::Ok);
+        let mut dp: UrvmDynamicsParams = std::mem::zeroed();
+        dp.struct_size = size::<UrvmDynamicsParams>();
+        assert_eq!(urvm_dynamics_params_default(&mut dp, model), UrvmStatus::Ok);
+        let mut cp: UrvmControllerParams = std::mem::zeroed();
+        cp.struct_size = size::<UrvmControllerParams>();
+        assert_eq!(urvm_controller_params_default(&mut cp, 3), UrvmStatus::Ok);
+        let mut sp: UrvmSimulationParams = std::mem::zeroed();
+        sp.struct_size = size::<UrvmSimulationParams>();
+        assert_eq!(urvm_simulation_params_default(&mut sp, 3), UrvmStatus::Ok);
+        let mut lp: UrvmClosedLoopParams = std::mem::zeroed();
+        lp.struct_size = size::<UrvmClosedLoopParams>();
+        assert_eq!(urvm_closed_loop_params_default(&mut lp, 3), UrvmStatus::Ok);
+
+        let mut sim = null_mut();
+        let mut cl = null_mut();
+        for (field, bad, status) in [
+            ("params.q0", f64::NAN, UrvmStatus::NonFinite),
+            ("params.dt", f64::INFINITY, UrvmStatus::NonFinite),
+            ("dt", -1e-3, UrvmStatus::InvalidParameter),
+        ] {
+            let (mut s, mut l) = (sp, lp);
+            if field == "params.q0" {
+                s.q0[4] = bad;
+                l.q0[4] = bad;
+            } else {
+                s.dt = bad;
+                l.dt = bad;
+            }
+            refused(
+                urvm_simulation_create(model, &rp, traj, &s, &mut sim),
+                status,
+                &[field],
+            );
+            assert!(sim.is_null());
+            refused(
+                urvm_closed_loop_create(model, &rp, traj, &dp, &cp, &l, &mut cl),
+                status,
+                &[field],
+            );
+            assert!(cl.is_null());
+        }
+        assert_eq!(urvm_trajectory_free(traj), UrvmStatus::Ok);
+        assert_eq!(urvm_model_free(model), UrvmStatus::Ok);
+    }
+}

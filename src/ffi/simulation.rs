@@ -11,7 +11,7 @@ use super::kinematics::{copy_model, UrvmModel};
 use super::resolver::{UrvmDiagnostics, UrvmResolverParams};
 use super::status::{call, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
-use crate::error::{check_len, Error};
+use crate::error::{check_finite, check_len, Error};
 use crate::resolver::Resolver;
 use crate::simulation::{History, Integrator, KinematicLoop, StepInfo, Summary, MAX_RUN_STEPS};
 use crate::trajectory::Trajectory;
@@ -415,13 +415,14 @@ pub unsafe extern "C" fn urvm_simulation_create(
             let n = m.n_dof();
             check_len("params.n_dof (entries of q0)", n, sp.n_dof as usize)?;
             let integrator = integrator_of(sp.integrator)?;
-            if !(sp.dt.is_finite() && sp.record_horizon.is_finite()) {
+            check_dt("params.dt", sp.dt)?;
+            check_finite("params.q0", &sp.q0[..n])?;
+            if !sp.record_horizon.is_finite() {
                 return Err(Error::NonFinite {
-                    what: "params (dt, record_horizon)",
+                    what: "params.record_horizon",
                 }
                 .into());
             }
-            check_dt("params.dt", sp.dt)?;
             if !(0.0..=1e7).contains(&(sp.record_horizon / sp.dt)) {
                 return Err(
                     Error::invalid("record_horizon", "must be >= 0 and at most 1e7 steps").into(),
