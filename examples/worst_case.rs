@@ -13,14 +13,23 @@
 //! every pass. That is the step's own cost in a steady stream; its spread
 //! over the inputs is the tail of the algorithm itself (iterations, branches).
 //!
+//! Then the vehicle's control tick, what runs on board once per period: the
+//! resolver step at the joint reference plus computed torque (Eq. 22) at the
+//! measured state, along the dynamic case study (`urvm simulate --dynamics`:
+//! its recorded plant states, references and desired accelerations), timed
+//! the same two ways.
+//!
 //! ```text
-//! cargo run --release --example worst_case [-- --steps N --scheme NAME]
+//! cargo run --release --example worst_case [-- --steps N --scheme NAME --repeats R]
 //! ```
 
 use std::hint::black_box;
 use std::time::Instant;
 
 use urvm::cli::CaseStudy;
+use urvm::closed_loop::ClosedLoopConfig;
+use urvm::control::{ComputedTorque, ComputedTorqueConfig};
+use urvm::dynamics::DynamicsParams;
 use urvm::trajectory::TaskSample;
 use urvm::{Resolver, ResolverParams, Scheme, UrvmModel};
 
@@ -202,4 +211,80 @@ fn main() {
         "| (timer alone: Instant::now() twice) | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | |",
         timer[0], timer[1], timer[2], timer[3], timer[4]
     );
+
+    // The vehicle's control tick along the dynamic case study.
+    let dcs = CaseStudy {
+        scheme,
+        dynamics: Some(ClosedLoopConfig::default()),
+        ..CaseStudy::default()
+    };
+    let (hd, _) = dcs.run_dynamic().expect("dynamic case study");
+    let (iq, iqa, iva) = (
+        hd.index("xv").unwrap(),
+        hd.index("xv_act").unwrap(),
+        hd.index("dxv_act").unwrap(),
+    );
+    let iref = hd.index("xe_ref").unwrap();
+    struct Tick {
+        q_d: Vec<f64>,
+        q: Vec<f64>,
+        qd: Vec<f64>,
+        reference: TaskSample,
+    }
+    let ticks: Vec<Tick> = (0..hd.rows())
+        .map(|i| {
+            let r = hd.row(i);
+            Tick {
+                q_d: r[iq..iq + n].to_vec(),
+                q: r[iqa..iqa + n].to_vec(),
+                qd: r[iva..iva + n].to_vec(),
+                reference: TaskSample {
+                    position: [r[iref], r[iref + 1]],
+                    velocity: [r[iref + 2], r[iref + 3]],
+                    acceleration: [0.0; 2],
+                },
+            }
+        })
+        .collect();
+    let params = DynamicsParams::for_model(&model);
+    let mut ctrl = ComputedTorque::new(&model, &params, ComputedTorqueConfig::default()).unwrap();
+    let (mut qdot_prev, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut own_tick = vec![u32::MAX; steps];
+    let mut raw_tick = vec![u32::MAX; steps];
+    for pass in 0..repeats.max(1) {
+        r.reset();
+        qdot_prev.fill(0.0);
+        for (i, t) in own_tick.iter_mut().enumerate() {
+            let k = &ticks[i % ticks.len()];
+            let a = Instant::now();
+            black_box(
+                r.step(black_box(&k.q_d), &k.reference, 1e-3, &mut qdot)
+                    .unwrap(),
+            );
+            for j in 0..n {
+                qdd[j] = (qdot[j] - qdot_prev[j]) / 1e-3;
+            }
+            black_box(
+                ctrl.step(&k.q, &k.qd, &k.q_d, &qdot, &qdd, &mut tau)
+                    .unwrap(),
+            );
+            let e = a.elapsed().as_nanos() as u32;
+            qdot_prev.copy_from_slice(&qdot);
+            *t = (*t).min(e);
+            if pass == 0 {
+                raw_tick[i] = e;
+            }
+        }
+    }
+    let (st, ot) = (stats(&mut raw_tick), stats(&mut own_tick));
+    println!();
+    println!(
+        "{steps} vehicle control ticks (`{scheme}` step + computed torque, Eq. 22) along the \
+         dynamic case study; ns, timer overhead subtracted"
+    );
+    println!();
+    println!("| ticks | median | p99 | p99.9 | max | mean | p99.9 / median |");
+    println!("|---|---|---|---|---|---|---|");
+    row("single pass", st, overhead);
+    row(&format!("fastest of {repeats} passes"), ot, overhead);
 }
