@@ -344,25 +344,6 @@ impl ClosedLoop {
         }
         self.rec_q.copy_from_slice(&self.q0);
         self.rec_v.copy_from_slice(&self.v0);
-        let interp = Interp {
-            h: dt,
-            measured,
-            q0: &self.q0,
-            v0: &self.v0,
-            q1: &self.q1,
-            v1: &self.v1,
-            v_prev: &self.v_prev,
-        };
-        interp.at(0.0, &mut self.qs, &mut self.vs, &mut self.acc);
-        let acc_peak = self.acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-        let mut sat = self.controller.step(
-            self.plant.q(),
-            self.plant.qd(),
-            &self.qs,
-            &self.vs,
-            &self.acc,
-            &mut self.tau,
-        )?;
         // Figures at the step's start, on the plant's state before the move.
         let q = self.plant.q();
         let fk = self.kin.resolver().model().forward_kinematics(q);
@@ -373,13 +354,6 @@ impl ClosedLoop {
             .iter()
             .zip(q)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        let power = self
-            .tau
-            .iter()
-            .zip(self.plant.qd())
-            .map(|(t, v)| t * v)
-            .sum::<f64>()
-            .abs();
         let info = self.info;
         let dist = self.config.disturbances;
         let timing = self.config.timing;
@@ -406,7 +380,11 @@ impl ClosedLoop {
             v1,
             v_prev,
         };
-        let stage_sat = track(
+        let Tracked {
+            saturation: sat,
+            peak_acceleration: acc_peak,
+            power,
+        } = track(
             plant,
             controller,
             &interp,
@@ -415,7 +393,6 @@ impl ClosedLoop {
             tau,
             (qs, vs, acc),
         )?;
-        sat = sat.union(stage_sat);
         check_finite("plant state", self.plant.q())?;
         // Book-keeping.
         let s = &mut self.summary;
@@ -516,13 +493,23 @@ impl ClosedLoop {
     }
 }
 
+/// What [`track`] reports of a step.
+pub(crate) struct Tracked {
+    /// Union of the saturation reports of the step's start and its stages.
+    pub(crate) saturation: SaturationReport,
+    /// Largest `|q''_d|` of the reference at the step's start.
+    pub(crate) peak_acceleration: f64,
+    /// Mechanical power `|tau . q'|` at the step's start (W).
+    pub(crate) power: f64,
+}
+
 /// Advance `plant` by one step of `interp.h` under computed torque (Eq. 22)
-/// tracking the reference `interp`, with `timing`; `tau` is the command
-/// already computed at the step's start, `scratch` the reference buffers
-/// `(q_d, q'_d, q''_d)`. With [`ControlTiming::Continuous`] Eq. (22) is
-/// evaluated on the RK4 stage states (stage 1 is the step's start, whose command
-/// is `tau`); with [`ControlTiming::ZeroOrderHold`] `tau` is held. Returns the
-/// union of the stages' saturation reports. Shared by [`ClosedLoop::step`] and
+/// tracking the reference `interp`, with `timing`: the command at the step's
+/// start is computed into `tau` (it stays there: the command of the step);
+/// with [`ControlTiming::Continuous`] Eq. (22) is then evaluated on the RK4
+/// stage states (stage 1 is the step's start, whose command is `tau`), with
+/// [`ControlTiming::ZeroOrderHold`] `tau` is held. `scratch` holds the
+/// reference buffers `(q_d, q'_d, q''_d)`. Shared by [`ClosedLoop::step`] and
 /// the FMU's dynamic loop, so that both integrate the same arithmetic.
 pub(crate) fn track(
     plant: &mut Plant,
@@ -530,18 +517,24 @@ pub(crate) fn track(
     interp: &Interp,
     timing: ControlTiming,
     dist: &Disturbances,
-    tau: &[f64],
+    tau: &mut [f64],
     scratch: (&mut [f64], &mut [f64], &mut [f64]),
-) -> Result<SaturationReport> {
+) -> Result<Tracked> {
     let (qs, vs, acc) = scratch;
+    interp.at(0.0, qs, vs, acc);
+    let peak_acceleration = acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+    let mut sat = controller.step(plant.q(), plant.qd(), qs, vs, acc, tau)?;
+    let power = tau
+        .iter()
+        .zip(plant.qd())
+        .map(|(t, v)| t * v)
+        .sum::<f64>()
+        .abs();
+    let tau: &[f64] = tau;
     match timing {
-        ControlTiming::ZeroOrderHold => {
-            plant.rk4_step(interp.h, tau, dist)?;
-            Ok(SaturationReport::NONE)
-        }
+        ControlTiming::ZeroOrderHold => plant.rk4_step(interp.h, tau, dist)?,
         ControlTiming::Continuous => {
             let t0 = plant.time();
-            let mut sat = SaturationReport::NONE;
             let mut first_stage = true;
             // The body poses depend on the geometry alone: shared when the
             // estimate has the plant's (as it does when built for this plant).
@@ -559,9 +552,13 @@ pub(crate) fn track(
                 sat = sat.union(controller.step_with(pose, q, qd, qs, vs, acc, out)?);
                 Ok(())
             })?;
-            Ok(sat)
         }
     }
+    Ok(Tracked {
+        saturation: sat,
+        peak_acceleration,
+        power,
+    })
 }
 
 /// The reference over one step: cubic Hermite between `(q0, v0)` and

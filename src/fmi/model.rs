@@ -289,24 +289,6 @@ impl DynamicLoop {
         self.kin
             .resolver_mut()
             .preview(&self.q1, &r1, dt, &mut self.v1)?;
-        let interp = Interp {
-            h,
-            measured: false,
-            q0: &self.q0,
-            v0: &self.v0,
-            q1: &self.q1,
-            v1: &self.v1,
-            v_prev: &self.v0,
-        };
-        interp.at(0.0, &mut self.qs, &mut self.vs, &mut self.acc);
-        self.controller.step(
-            self.plant.q(),
-            self.plant.qd(),
-            &self.qs,
-            &self.vs,
-            &self.acc,
-            &mut self.tau,
-        )?;
         let DynamicLoop {
             plant,
             controller,
