@@ -116,11 +116,10 @@ impl Plant {
     /// order; the first call is at the step's start `(time, q, qd)`, so a
     /// caller that already holds the command there may return it. On error the
     /// state is left unchanged.
-    pub fn rk4_step_with<F>(&mut self, dt: f64, dist: &Disturbances, control: F) -> Result<()>
+    pub fn rk4_step_with<F>(&mut self, dt: f64, dist: &Disturbances, mut control: F) -> Result<()>
     where
         F: FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()>,
     {
-        let mut control = control;
         self.rk4_core(dt, dist, |t, q, qd, _, tau| control(t, q, qd, tau))
     }
 
