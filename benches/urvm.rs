@@ -10,13 +10,13 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use urvm::cli::CaseStudy;
 use urvm::closed_loop::{ClosedLoop, ClosedLoopConfig};
 use urvm::control::{ComputedTorque, ComputedTorqueConfig};
 use urvm::dynamics::{Disturbances, DynamicsParams, Plant, UrvmDynamics};
 use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_gradient, mobility_index, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
+use urvm::CaseStudy;
 use urvm::{Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 
 #[path = "../tests/common/fmu_host.rs"]

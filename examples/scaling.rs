@@ -16,11 +16,11 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use urvm::cli::CaseStudy;
 use urvm::dynamics::{Disturbances, DynamicsParams, UrvmDynamics};
 use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_gradient, mobility_gradient_reference, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
+use urvm::CaseStudy;
 use urvm::{Resolver, ResolverParams, Scheme, UrvmModel};
 
 /// Median ns per call of `f` over the states, in batches of 64 calls, 7 passes.

@@ -35,9 +35,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use urvm::cli::CaseStudy;
 use urvm::closed_loop::{ClosedLoop, ClosedLoopConfig};
 use urvm::trajectory::TaskSample;
+use urvm::CaseStudy;
 use urvm::{Integrator, KinematicLoop, Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 
 #[path = "../tests/common/fmu_host.rs"]

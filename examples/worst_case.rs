@@ -26,11 +26,11 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use urvm::cli::CaseStudy;
 use urvm::closed_loop::ClosedLoopConfig;
 use urvm::control::{ComputedTorque, ComputedTorqueConfig};
 use urvm::dynamics::DynamicsParams;
 use urvm::trajectory::TaskSample;
+use urvm::CaseStudy;
 use urvm::{Resolver, ResolverParams, Scheme, UrvmModel};
 
 /// xorshift64*: deterministic random configurations.

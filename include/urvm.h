@@ -279,7 +279,8 @@ typedef struct UrvmClosedLoop UrvmClosedLoop;
 /**
  * The vehicle-side control loop of Fig. 3 on measurements: the resolver
  * ("RR") and the computed-torque controller ("MC") in one step, at the
- * vehicle's own rate. One thread at a time.
+ * vehicle's own rate ([`crate::control_loop::ControlLoop`] with its default,
+ * deployable settings). One thread at a time.
  */
 typedef struct UrvmControlLoop UrvmControlLoop;
 
@@ -366,7 +367,8 @@ typedef struct UrvmClosedLoopParams {
 
 /**
  * Parameters of a resolver; `urvm_resolver_params_default` gives the paper's
- * Sec. 4 setting with the `dexterous` scheme. Versioned: set `struct_size` to
+ * Sec. 4 setting with the `dexterous-strict` scheme (`URVM_SCHEME_DEXTEROUS`
+ * is Eq. 19 as printed). Versioned: set `struct_size` to
  * `sizeof(UrvmResolverParams)` first.
  */
 typedef struct UrvmResolverParams {
@@ -1576,7 +1578,8 @@ UrvmStatus urvm_scheme_from_name(const char *name,
 /**
  * Fill `params` with the paper's Sec. 4 parameters for an arm of `n_links`
  * (1..=URVM_MAX_LINKS; every extra arm joint gets weight 1), scheme
- * `URVM_SCHEME_DEXTEROUS`.
+ * `URVM_SCHEME_DEXTEROUS_STRICT` (set `URVM_SCHEME_DEXTEROUS` for Eq. 19 as
+ * printed).
  *
  * # Safety
  * `params` must be NULL or point to a `UrvmResolverParams` whose `struct_size` is set.

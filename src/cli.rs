@@ -5,137 +5,27 @@
 //!               [--integrator euler|rk4] [--out FILE.csv] [--links L1,L2,..]
 //!               [--r R] [--quiet]
 //!               [--dynamics] [--current VX,VY] [--tether FX,FY,MZ]
-//!               [--mismatch F] [--zoh] [--unlimited] [--measured] [--summary-csv]
+//!               [--mismatch F] [--zoh] [--unlimited] [--measured]
+//!               [--sampled H] [--delay 0|1] [--summary-csv]
 //! urvm compare  [--dt S] [--integrator euler|rk4]
 //! urvm schemes
 //! urvm model-description [--out FILE]
 //! urvm fmu [--out fmu/urvm.fmu] [--lib target/release/liburvm.so]
+//! urvm help [COMMAND] | --help | -h | --version
 //! ```
+//!
+//! Every command takes `--help`. The case study's settings are
+//! [`crate::case_study::CaseStudy`]'s.
 
 use std::io::Write;
 
-use crate::closed_loop::{
-    ClosedLoop, ClosedLoopConfig, ControlTiming, DynamicSummary, ReferenceSource,
-};
+use crate::case_study::CaseStudy;
+use crate::closed_loop::{ClosedLoopConfig, ControlTiming, ReferenceSource, Sampling};
 use crate::dynamics::ModelScale;
 use crate::error::{Error, Result};
 use crate::model::UrvmModel;
-use crate::resolver::{Resolver, ResolverParams, Scheme};
-use crate::simulation::{History, Integrator, KinematicLoop, Summary};
-use crate::trajectory::Trajectory;
-
-/// Settings of a kinematic case-study run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CaseStudy {
-    /// Scheme.
-    pub scheme: Scheme,
-    /// Duration of the trajectory segment (s); paper: 10.
-    pub duration: f64,
-    /// Holding time at the goal after it (s).
-    pub hold: f64,
-    /// Step (s).
-    pub dt: f64,
-    /// Integrator.
-    pub integrator: Integrator,
-    /// Geometry.
-    pub model: UrvmModel,
-    /// Run the dynamic loop of Fig. 3 with these settings (`dt` and
-    /// `integrator` are taken from the fields above).
-    pub dynamics: Option<ClosedLoopConfig>,
-}
-
-impl Default for CaseStudy {
-    fn default() -> Self {
-        CaseStudy {
-            scheme: Scheme::Dexterous,
-            duration: 10.0,
-            hold: 2.0,
-            dt: 1e-3,
-            integrator: Integrator::Rk4,
-            model: UrvmModel::default(),
-            dynamics: None,
-        }
-    }
-}
-
-impl CaseStudy {
-    /// Run the kinematic loop of the case study and return its history.
-    pub fn run(&self) -> Result<History> {
-        let q0 = self.model.paper_initial_state();
-        let fk = self.model.forward_kinematics(&q0);
-        let traj = Trajectory::paper([fk[0], fk[1]], self.duration)?;
-        let params = ResolverParams::paper(&self.model, self.scheme);
-        let resolver = Resolver::new(self.model.clone(), params)?;
-        if !(self.hold.is_finite() && self.hold >= 0.0) {
-            return Err(Error::invalid("hold", "must be finite and >= 0"));
-        }
-        let mut sim = KinematicLoop::new(resolver, traj, &q0, self.dt, self.integrator)?;
-        sim.run(self.duration + self.hold)
-    }
-
-    /// Run the dynamic loop of Fig. 3 (resolver, computed torque, plant); the
-    /// settings are `self.dynamics` or the defaults.
-    pub fn run_dynamic(&self) -> Result<(History, DynamicSummary)> {
-        let q0 = self.model.paper_initial_state();
-        let fk = self.model.forward_kinematics(&q0);
-        let traj = Trajectory::paper([fk[0], fk[1]], self.duration)?;
-        let params = ResolverParams::paper(&self.model, self.scheme);
-        let resolver = Resolver::new(self.model.clone(), params)?;
-        if !(self.hold.is_finite() && self.hold >= 0.0) {
-            return Err(Error::invalid("hold", "must be finite and >= 0"));
-        }
-        let mut cfg = self.dynamics.clone().unwrap_or_default();
-        cfg.dt = self.dt;
-        cfg.integrator = self.integrator;
-        if cfg.plant.links.len() != self.model.n_links() {
-            cfg.plant = crate::dynamics::DynamicsParams::for_model(&self.model);
-        }
-        let mut sim = ClosedLoop::new(resolver, traj, &q0, cfg)?;
-        let h = sim.run(self.duration + self.hold)?;
-        Ok((h, sim.summary()))
-    }
-}
-
-impl std::fmt::Display for DynamicSummary {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(
-            f,
-            "max end-effector error (plant) {:.3e} m",
-            self.max_ee_error
-        )?;
-        writeln!(
-            f,
-            "max joint tracking error       {:.3e}",
-            self.max_joint_error
-        )?;
-        writeln!(
-            f,
-            "thrust peak / RMS              {:.1} / {:.1} N",
-            self.peak_thrust, self.rms_thrust
-        )?;
-        writeln!(
-            f,
-            "yaw moment peak                {:.3e} N m",
-            self.peak_yaw_moment
-        )?;
-        writeln!(
-            f,
-            "joint torque peak / RMS        {:.1} / {:.1} N m",
-            self.peak_joint_torque, self.rms_joint_torque
-        )?;
-        writeln!(f, "energy used                    {:.1} J", self.energy)?;
-        writeln!(
-            f,
-            "time in saturation             {:.3} s",
-            self.saturated_time
-        )?;
-        write!(
-            f,
-            "peak desired acceleration      {:.3e}",
-            self.peak_desired_acceleration
-        )
-    }
-}
+use crate::resolver::Scheme;
+use crate::simulation::Summary;
 
 fn triple(s: &str, flag: &'static str, n: usize) -> Result<Vec<f64>> {
     let v = s
@@ -168,18 +58,86 @@ fn number(s: &str, flag: &'static str) -> Result<f64> {
     Ok(v)
 }
 
+/// The scheme named `s`; an unknown name is refused with the list of the
+/// valid ones.
+fn scheme(s: &str) -> Result<Scheme> {
+    s.parse().map_err(|_| {
+        Error::invalid(
+            "scheme",
+            format!("unknown scheme `{s}`; the schemes are {}", scheme_list()),
+        )
+    })
+}
+
+fn scheme_list() -> String {
+    Scheme::ALL.map(Scheme::name).join(", ")
+}
+
+/// The help of `command` (`None`: an unknown command).
+fn help_of(command: &str) -> Option<&'static str> {
+    Some(match command {
+        "simulate" => SIMULATE_HELP,
+        "compare" => COMPARE_HELP,
+        "schemes" => SCHEMES_HELP,
+        "model-description" => MODEL_DESCRIPTION_HELP,
+        "fmu" => FMU_HELP,
+        "help" => HELP_HELP,
+        _ => return None,
+    })
+}
+
+fn unknown_command(name: &str) -> Error {
+    Error::invalid(
+        "command",
+        format!(
+            "unknown command `{name}`; the commands are simulate, compare, schemes, \
+             model-description, fmu, help (see `urvm --help`)"
+        ),
+    )
+}
+
 /// Run the CLI with `args` (without the program name), printing to `out`.
 pub fn run(args: &[String], out: &mut dyn Write) -> Result<()> {
     let io = |e: std::io::Error| Error::Numerical {
         what: format!("I/O error: {e}"),
     };
     let Some(cmd) = args.first() else {
-        writeln!(out, "{}", USAGE).map_err(io)?;
+        writeln!(out, "{}", usage()).map_err(io)?;
         return Ok(());
     };
     match cmd.as_str() {
+        "-h" | "--help" | "help" => {
+            let text = match args.get(1).map(String::as_str) {
+                None => usage(),
+                Some("-h" | "--help") => HELP_HELP.to_string(),
+                Some(c) => help_of(c).ok_or_else(|| unknown_command(c))?.to_string(),
+            };
+            return writeln!(out, "{text}").map_err(io);
+        }
+        "-V" | "--version" | "version" => {
+            return writeln!(out, "urvm {}", env!("CARGO_PKG_VERSION")).map_err(io);
+        }
+        _ => {}
+    }
+    let help = help_of(cmd).ok_or_else(|| unknown_command(cmd))?;
+    if args[1..].iter().any(|a| a == "--help" || a == "-h") {
+        return writeln!(out, "{help}").map_err(io);
+    }
+    match cmd.as_str() {
         "model-description" => return model_description_cmd(&args[1..], out),
         "fmu" => return fmu_cmd(&args[1..], out),
+        "schemes" => {
+            if let Some(a) = args.get(1) {
+                return Err(Error::invalid(
+                    "arguments",
+                    format!("`urvm schemes` takes no arguments, got `{a}`"),
+                ));
+            }
+            for s in Scheme::ALL {
+                writeln!(out, "{}", s.name()).map_err(io)?;
+            }
+            return Ok(());
+        }
         _ => {}
     }
     let mut cs = CaseStudy::default();
@@ -188,11 +146,25 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<()> {
     let mut summary_csv = false;
     let mut links: Option<Vec<f64>> = None;
     let mut r = 1.0;
+    let mut sampled: Option<f64> = None;
+    let mut delay: Option<f64> = None;
     let mut i = 1;
     while i < args.len() {
         let a = args[i].as_str();
+        // `compare` takes the settings its three kinematic runs share.
+        let allowed = cmd == "simulate"
+            || matches!(
+                a,
+                "--dt" | "--integrator" | "--duration" | "--hold" | "--links" | "--r"
+            );
+        if !allowed {
+            return Err(Error::invalid(
+                "arguments",
+                format!("unknown option `{a}` of `urvm {cmd}` (see `urvm {cmd} --help`)"),
+            ));
+        }
         match a {
-            "--scheme" => cs.scheme = value(args, &mut i, a)?.parse()?,
+            "--scheme" => cs.scheme = scheme(value(args, &mut i, a)?)?,
             "--duration" => cs.duration = number(value(args, &mut i, a)?, "duration")?,
             "--hold" => cs.hold = number(value(args, &mut i, a)?, "hold")?,
             "--dt" => cs.dt = number(value(args, &mut i, a)?, "dt")?,
@@ -248,15 +220,16 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<()> {
                     .get_or_insert_with(ClosedLoopConfig::default)
                     .reference = ReferenceSource::Measured;
             }
-            "--summary-csv" => summary_csv = true,
-            "-h" | "--help" => {
-                writeln!(out, "{}", USAGE).map_err(io)?;
-                return Ok(());
+            "--sampled" => {
+                sampled = Some(number(value(args, &mut i, a)?, "sampled")?);
+                cs.dynamics.get_or_insert_with(ClosedLoopConfig::default);
             }
+            "--delay" => delay = Some(number(value(args, &mut i, a)?, "delay")?),
+            "--summary-csv" => summary_csv = true,
             _ => {
                 return Err(Error::invalid(
                     "arguments",
-                    format!("unknown option `{a}` (see `urvm --help`)"),
+                    format!("unknown option `{a}` (see `urvm {cmd} --help`)"),
                 ))
             }
         }
@@ -265,9 +238,12 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<()> {
     if links.is_some() || r != 1.0 {
         cs.model = UrvmModel::new(r, links.as_deref().unwrap_or(&[1.0, 1.0, 1.0]))?;
     }
-    if !(cs.duration.is_finite() && cs.duration > 0.0) {
-        return Err(Error::invalid("duration", "must be > 0"));
+    if let Some(cfg) = cs.dynamics.as_mut() {
+        cfg.sampling = sampling(sampled, delay, cfg.timing)?;
+    } else if delay.is_some() {
+        return Err(Error::invalid("delay", "applies to `--sampled H` only"));
     }
+    cs.validate()?;
     match cmd.as_str() {
         "simulate" => {
             let (h, dynsum) = if cs.dynamics.is_some() {
@@ -304,7 +280,20 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<()> {
                 .map_err(io)?;
                 writeln!(out, "{}", h.summary()).map_err(io)?;
                 if let Some(d) = dynsum {
-                    writeln!(out, "dynamic loop (Fig. 3):").map_err(io)?;
+                    match cs.dynamics.as_ref().and_then(|c| c.sampling) {
+                        Some(s) => writeln!(
+                            out,
+                            "dynamic loop (Fig. 3), controller sampled every {} s, {}:",
+                            s.period,
+                            if s.one_sample_delay {
+                                "its command applied one sample later"
+                            } else {
+                                "its command applied at once"
+                            }
+                        ),
+                        None => writeln!(out, "dynamic loop (Fig. 3):"),
+                    }
+                    .map_err(io)?;
                     writeln!(out, "{d}").map_err(io)?;
                 }
                 if let Some(p) = &out_path {
@@ -329,17 +318,43 @@ pub fn run(args: &[String], out: &mut dyn Write) -> Result<()> {
             writeln!(out, "{}", comparison_table(&rows)).map_err(io)?;
             Ok(())
         }
-        "schemes" => {
-            for s in Scheme::ALL {
-                writeln!(out, "{}", s.name()).map_err(io)?;
-            }
-            Ok(())
-        }
-        other => Err(Error::UnknownName {
-            kind: "command",
-            name: other.to_string(),
-        }),
+        other => Err(unknown_command(other)),
     }
+}
+
+/// The sampled controller of `--sampled H --delay D` (default delay 1).
+fn sampling(
+    period: Option<f64>,
+    delay: Option<f64>,
+    timing: ControlTiming,
+) -> Result<Option<Sampling>> {
+    let Some(period) = period else {
+        if delay.is_some() {
+            return Err(Error::invalid("delay", "applies to `--sampled H` only"));
+        }
+        return Ok(None);
+    };
+    if timing == ControlTiming::ZeroOrderHold {
+        return Err(Error::invalid(
+            "zoh",
+            "`--sampled` holds the command over the sample period already",
+        ));
+    }
+    let one_sample_delay = match delay {
+        None => true,
+        Some(1.0) => true,
+        Some(0.0) => false,
+        Some(d) => {
+            return Err(Error::invalid(
+                "delay",
+                format!("is 0 or 1 (samples of actuation delay), got {d}"),
+            ))
+        }
+    };
+    Ok(Some(Sampling {
+        period,
+        one_sample_delay,
+    }))
 }
 
 /// Parse `--out FILE` and (when `lib`) `--lib PATH`.
@@ -428,28 +443,58 @@ pub fn comparison_table(rows: &[(Scheme, Summary)]) -> String {
     s
 }
 
-const USAGE: &str =
-    "urvm: dexterous task-priority redundancy resolution for underwater vehicle-manipulator systems
-
-usage:
-  urvm simulate [--scheme NAME] [--duration S] [--hold S] [--dt S]
+const SIMULATE_HELP: &str = "  urvm simulate [--scheme NAME] [--duration S] [--hold S] [--dt S]
                 [--integrator euler|rk4] [--out FILE.csv] [--links L1,L2,..] [--r R] [--quiet]
                 [--dynamics] [--current VX,VY] [--tether FX,FY,MZ] [--mismatch F]
-                [--zoh] [--unlimited] [--measured] [--summary-csv]
-      run the paper's Sec. 4 case study (defaults: dexterous, 10 s + 2 s hold, 1 ms, rk4);
+                [--zoh] [--unlimited] [--measured] [--sampled H] [--delay 0|1] [--summary-csv]
+      run the paper's Sec. 4 case study (defaults: dexterous-strict, 10 s + 2 s hold, 1 ms,
+      rk4; --scheme dexterous is Eq. 19 as printed; `urvm schemes` lists the names);
       --dynamics closes the loop of Fig. 3 (computed torque on the URVM dynamics);
       --current (m/s, world) and --tether (N, N, N m, world) imply it, --mismatch F
       scales the controller's mass, added mass and drag by 1+F, --zoh holds the
       torque over each step (default: Eq. 22 at every RK4 stage), --unlimited turns
       actuator saturation off, --measured feeds the resolver the plant state;
+      --sampled H (implies --dynamics) ticks the deployable controller once every H s
+      (a whole multiple of --dt) on the plant state sampled there, as a co-simulation
+      of a controller FMU and a plant FMU at communication step H does: --delay 1
+      (default) applies its command over the next H (tau = 0 over the first), --delay 0
+      over the same H; the plant integrates RK4 at --dt with the command held;
       --summary-csv prints the figures of merit as exact name,value lines instead
-      (with --dynamics also the closed loop's, prefixed dynamic.)
-  urvm compare [--dt S] [--integrator euler|rk4]
-      the comparison table of robust-task-priority, dexterous and dexterous-strict
-  urvm schemes
+      (with --dynamics also the closed loop's, prefixed dynamic.)";
+
+const COMPARE_HELP: &str =
+    "  urvm compare [--dt S] [--integrator euler|rk4] [--duration S] [--hold S]
+               [--links L1,L2,..] [--r R]
+      the comparison table of robust-task-priority, dexterous and dexterous-strict";
+
+const SCHEMES_HELP: &str = "  urvm schemes
       list the scheme names: min-norm projected-gradient task-priority
-      robust-task-priority dexterous dexterous-strict
-  urvm model-description [--out FILE]
-      the FMI 2.0 modelDescription.xml of the FMU, generated from its variable table
-  urvm fmu [--out fmu/urvm.fmu] [--lib target/release/liburvm.so]
+      robust-task-priority dexterous dexterous-strict (the C enum UrvmScheme and the
+      FMU's `scheme` number them 0 to 5 in this order)";
+
+const MODEL_DESCRIPTION_HELP: &str = "  urvm model-description [--out FILE]
+      the FMI 2.0 modelDescription.xml of the FMU, generated from its variable table";
+
+const FMU_HELP: &str = "  urvm fmu [--out fmu/urvm.fmu] [--lib target/release/liburvm.so]
       pack the FMI 2.0 Co-Simulation FMU from the built shared library";
+
+const HELP_HELP: &str = "  urvm help [COMMAND]   (also urvm --help, urvm -h; urvm --version)
+      this help, or the help of COMMAND";
+
+/// The whole help text.
+fn usage() -> String {
+    format!(
+        "urvm {}: dexterous task-priority redundancy resolution for underwater \
+         vehicle-manipulator systems\n\nusage:\n{}",
+        env!("CARGO_PKG_VERSION"),
+        [
+            SIMULATE_HELP,
+            COMPARE_HELP,
+            SCHEMES_HELP,
+            MODEL_DESCRIPTION_HELP,
+            FMU_HELP,
+            HELP_HELP
+        ]
+        .join("\n")
+    )
+}

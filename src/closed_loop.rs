@@ -1,8 +1,9 @@
-//! The closed loop of Fig. 3: the kinematic loop (redundancy resolution, "RR")
-//! produces the joint-space reference `(q_d, q'_d, q''_d)`, the computed-torque
-//! controller ("MC", Eq. 22) turns it into thruster forces and joint torques,
-//! and the URVM plant (Eq. 21) moves under them, with a water current and an
-//! external wrench on the vehicle as disturbances.
+//! The closed loop of Fig. 3: the vehicle's controller
+//! ([`crate::control_loop::ControlLoop`]: the redundancy resolution, "RR",
+//! gives the joint-space reference `(q_d, q'_d, q''_d)`, the computed-torque
+//! law, "MC", Eq. 22, turns it into thruster forces and joint torques) and
+//! the URVM plant (Eq. 21), which moves under them with a water current and
+//! an external wrench on the vehicle as disturbances.
 //!
 //! # Reference
 //! * [`ReferenceSource::Integrated`] (the paper's scheme): the resolver
@@ -13,9 +14,11 @@
 //!   at the step's start and the loop tracks the resolver's velocity field.
 //!
 //! # Desired accelerations
-//! The kinematic loop runs one step ahead. Over `[t_k, t_k + dt]` the reference
-//! is the cubic Hermite interpolant of `(q_d,k, q'_d,k)` and
-//! `(q_d,k+1, q'_d,k+1)`, whose second derivative is the desired acceleration
+//! The controller integrates the reference over each step and previews the
+//! resolver's rate at its end ([`crate::control_loop::Interpolation::Hermite`]):
+//! over `[t_k, t_k + dt]` the reference is the cubic Hermite interpolant of
+//! `(q_d,k, q'_d,k)` and `(q_d,k+1, q'_d,k+1)`, whose second derivative is the
+//! desired acceleration
 //! `q''_d(t_k + s) = (6 (q_1 - q_0) - dt (4 v_0 + 2 v_1)) / dt^2
 //!  + s (6 dt (v_0 + v_1) - 12 (q_1 - q_0)) / dt^3`.
 //! To first order this is `(v_1 - v_0) / dt`, so
@@ -36,24 +39,45 @@
 //! [`ControlTiming::ZeroOrderHold`] computes `tau` once per step from the state
 //! at the step's start and holds it, as a digital controller does; holding it
 //! over 1 ms costs ~7e-5 of joint tracking error on the case study.
+//!
+//! # Sampled: a controller FMU and a plant FMU in a co-simulation
+//! With [`Sampling`] (`urvm simulate --dynamics --sampled H --delay 1`) the
+//! loop is the monolithic equivalent of a co-simulation master that connects
+//! the controller and the plant at the communication step `H` (a whole
+//! multiple of `dt`):
+//! * at every communication point `t_k = k H` the controller takes one
+//!   deployable tick ([`crate::control_loop::ControlLoop::tick`], what
+//!   `urvm_control_loop_step` and the controller FMU's `fmi2DoStep` do) on
+//!   the plant state sampled there, with the trajectory's command at `t_k`
+//!   and the sample time `H`: the reference integrated by explicit Euler,
+//!   `q''_d` by backward difference, Eq. 22 at the sampled state;
+//! * with the one-sample delay (`one_sample_delay`, `--delay 1`, the default)
+//!   its command `tau_k` is applied by the plant over `[t_k+1, t_k+2]`, and
+//!   `tau = 0` over the first step: a master that exchanges values between
+//!   steps and steps both components side by side delivers the controller's
+//!   output one step later; without (`--delay 0`) over `[t_k, t_k+1]`, as a
+//!   master that steps the controller first and feeds its output through;
+//! * the plant integrates RK4 at `dt` sub-steps within each `H` with the
+//!   command held.
+//!
+//! The recorded history keeps one row per `dt`: the plant's state, the
+//! command applied over the sub-step, the end-effector error against the
+//! trajectory at the row's time; the reference columns and diagnostics are
+//! those of the last tick (held between ticks, as a controller FMU's outputs
+//! are). On the case study (`dexterous-strict`) the loop is stable at
+//! `H` = 1 ms and 10 ms; the largest end-effector error is 2.6e-5 m and
+//! 2.8e-4 m with the delay, 1.9e-5 m and 2.0e-4 m without.
 
 use crate::control::{ComputedTorque, ComputedTorqueConfig};
+pub(crate) use crate::control_loop::Interp;
+pub use crate::control_loop::ReferenceSource;
+use crate::control_loop::{ControlLoop, ControlLoopConfig, Interpolation, StepTimes};
 use crate::dynamics::{Disturbances, DynamicsParams, Plant, SaturationReport, UrvmDynamics};
 use crate::error::{check_finite, Error, Result};
 use crate::model::VEHICLE_DOF;
 use crate::resolver::Resolver;
-use crate::simulation::{History, Integrator, KinematicLoop, StepInfo};
+use crate::simulation::{History, Integrator, StepInfo};
 use crate::trajectory::Trajectory;
-
-/// Where the resolver's state comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ReferenceSource {
-    /// The resolver integrates its own `q_d` (Fig. 3, the paper's scheme).
-    #[default]
-    Integrated,
-    /// The resolver is fed the measured plant state before every step.
-    Measured,
-}
 
 /// When Eq. (22) is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -66,17 +90,37 @@ pub enum ControlTiming {
     Continuous,
 }
 
+/// The controller sampled as a co-simulation master runs a controller FMU
+/// and a plant FMU at the communication step `period` (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampling {
+    /// The controller's sample time, the communication step `h` (s): a whole
+    /// multiple of the loop's `dt`.
+    pub period: f64,
+    /// The controller's command is applied over the next period (one-sample
+    /// actuation delay, `tau = 0` over the first), as when both components
+    /// are stepped side by side; `false`: over the period it was computed
+    /// for (a master that steps the controller first, feeding its output
+    /// through).
+    pub one_sample_delay: bool,
+}
+
 /// Settings of the closed loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClosedLoopConfig {
-    /// Step of the loop (s), default 1 ms.
+    /// Step of the loop (s), default 1 ms; with [`Sampling`], the plant's RK4
+    /// sub-step.
     pub dt: f64,
-    /// Integrator of the kinematic loop (the plant always uses RK4).
+    /// Integrator of the kinematic loop (the plant always uses RK4; not used
+    /// with [`Sampling`], whose controller integrates `q_d` as deployed).
     pub integrator: Integrator,
     /// Where the resolver's state comes from.
     pub reference: ReferenceSource,
-    /// When the controller is evaluated.
+    /// When the controller is evaluated (not used with [`Sampling`]).
     pub timing: ControlTiming,
+    /// The controller ticked once per period on the sampled plant state
+    /// (`None`: the reference of every step is tracked as `timing` says).
+    pub sampling: Option<Sampling>,
     /// The plant's parameters (the truth).
     pub plant: DynamicsParams,
     /// The controller: gains, model estimate, saturation.
@@ -92,10 +136,59 @@ impl Default for ClosedLoopConfig {
             integrator: Integrator::Rk4,
             reference: ReferenceSource::Integrated,
             timing: ControlTiming::Continuous,
+            sampling: None,
             plant: DynamicsParams::default(),
             controller: ComputedTorqueConfig::default(),
             disturbances: Disturbances::NONE,
         }
+    }
+}
+
+impl ClosedLoopConfig {
+    /// The controller's settings in this loop: with [`Sampling`] the
+    /// deployable tick (explicit Euler, backward-difference `q''_d`), else the
+    /// kinematic loop's integrator with the Hermite reference (integrated) or
+    /// the backward difference (measured).
+    pub fn control_loop(&self) -> ControlLoopConfig {
+        if self.sampling.is_some() {
+            return ControlLoopConfig {
+                reference: self.reference,
+                ..ControlLoopConfig::default()
+            };
+        }
+        ControlLoopConfig {
+            reference: self.reference,
+            interpolation: match self.reference {
+                ReferenceSource::Integrated => Interpolation::Hermite,
+                ReferenceSource::Measured => Interpolation::BackwardDifference,
+            },
+            integrator: self.integrator,
+        }
+    }
+
+    /// Sub-steps of `dt` per controller tick (1 without [`Sampling`]);
+    /// refused unless the period is a whole multiple of `dt` (to `1e-9`).
+    pub fn substeps(&self) -> Result<u64> {
+        let Some(s) = self.sampling else {
+            return Ok(1);
+        };
+        if !(s.period.is_finite() && s.period > 0.0) {
+            return Err(Error::invalid(
+                "sampling.period",
+                format!("must be finite and > 0, got {:e}", s.period),
+            ));
+        }
+        let m = (s.period / self.dt).round();
+        if !((1.0..=1e9).contains(&m) && (m * self.dt - s.period).abs() <= 1e-9 * s.period) {
+            return Err(Error::invalid(
+                "sampling.period",
+                format!(
+                    "{:e} s is not a whole multiple of the step dt = {:e} s",
+                    s.period, self.dt
+                ),
+            ));
+        }
+        Ok(m as u64)
     }
 }
 
@@ -164,30 +257,73 @@ impl DynamicSummary {
     }
 }
 
-/// The closed loop of Fig. 3. [`ClosedLoop::step`] does not allocate.
+impl std::fmt::Display for DynamicSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "max end-effector error (plant) {:.3e} m",
+            self.max_ee_error
+        )?;
+        writeln!(
+            f,
+            "max joint tracking error       {:.3e}",
+            self.max_joint_error
+        )?;
+        writeln!(
+            f,
+            "thrust peak / RMS              {:.1} / {:.1} N",
+            self.peak_thrust, self.rms_thrust
+        )?;
+        writeln!(
+            f,
+            "yaw moment peak                {:.3e} N m",
+            self.peak_yaw_moment
+        )?;
+        writeln!(
+            f,
+            "joint torque peak / RMS        {:.1} / {:.1} N m",
+            self.peak_joint_torque, self.rms_joint_torque
+        )?;
+        writeln!(f, "energy used                    {:.1} J", self.energy)?;
+        writeln!(
+            f,
+            "time in saturation             {:.3} s",
+            self.saturated_time
+        )?;
+        write!(
+            f,
+            "peak desired acceleration      {:.3e}",
+            self.peak_desired_acceleration
+        )
+    }
+}
+
+/// The actuator command of a sampled loop: the one applied over the current
+/// period and (with the one-sample delay) the one waiting for the next.
+#[derive(Debug, Clone)]
+struct Actuation {
+    pending: Vec<f64>,
+    pending_saturation: SaturationReport,
+    saturation: SaturationReport,
+}
+
+/// The closed loop of Fig. 3: a [`ControlLoop`] and the plant.
+/// [`ClosedLoop::step`] does not allocate.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
-    kin: KinematicLoop,
-    controller: ComputedTorque,
+    control: ControlLoop,
+    trajectory: Trajectory,
     plant: Plant,
     config: ClosedLoopConfig,
+    substeps: u64,
     q_init: Vec<f64>,
-    /// Reference at the start (`*0`) and end (`*1`) of the current step.
-    q0: Vec<f64>,
-    v0: Vec<f64>,
-    q1: Vec<f64>,
-    v1: Vec<f64>,
-    v_prev: Vec<f64>,
     /// Reference interpolated at a stage.
     qs: Vec<f64>,
     vs: Vec<f64>,
     acc: Vec<f64>,
     tau: Vec<f64>,
-    rec_q: Vec<f64>,
-    rec_v: Vec<f64>,
+    actuation: Actuation,
     info: StepInfo,
-    next_info: StepInfo,
-    primed: bool,
     step_index: u64,
     sum_thrust2: f64,
     sum_torque2: f64,
@@ -205,31 +341,35 @@ impl ClosedLoop {
         let model = resolver.model().clone();
         model.check_state(q0)?;
         config.disturbances.check()?;
+        if !(config.dt.is_finite() && config.dt > 0.0) {
+            return Err(Error::invalid(
+                "dt",
+                format!("must be finite and > 0, got {}", config.dt),
+            ));
+        }
+        let substeps = config.substeps()?;
         let n = model.n_dof();
         let dynamics = UrvmDynamics::new(&model, config.plant.clone())?;
-        let controller = ComputedTorque::new(&model, &config.plant, config.controller.clone())?;
+        let law = ComputedTorque::new(&model, &config.plant, config.controller.clone())?;
         let plant = Plant::new(dynamics, q0, &vec![0.0; n])?;
-        let kin = KinematicLoop::new(resolver, trajectory, q0, config.dt, config.integrator)?;
+        let control = ControlLoop::new(resolver, law, config.control_loop())?;
         let z = vec![0.0; n];
         Ok(ClosedLoop {
-            kin,
-            controller,
+            control,
+            trajectory,
             plant,
+            substeps,
             q_init: q0.to_vec(),
-            q0: z.clone(),
-            v0: z.clone(),
-            q1: z.clone(),
-            v1: z.clone(),
-            v_prev: z.clone(),
             qs: z.clone(),
             vs: z.clone(),
             acc: z.clone(),
             tau: z.clone(),
-            rec_q: z.clone(),
-            rec_v: z,
+            actuation: Actuation {
+                pending: z,
+                pending_saturation: SaturationReport::NONE,
+                saturation: SaturationReport::NONE,
+            },
             info: StepInfo::default(),
-            next_info: StepInfo::default(),
-            primed: false,
             step_index: 0,
             sum_thrust2: 0.0,
             sum_torque2: 0.0,
@@ -238,18 +378,20 @@ impl ClosedLoop {
         })
     }
 
-    /// Back to the start: plant at rest in `q0`, resolver memory cleared.
+    /// Back to the start: plant at rest in `q0`, controller memory cleared.
     pub fn reset(&mut self) -> Result<()> {
         let n = self.q_init.len();
-        self.kin.reset();
+        self.control.reset();
         // A new plant, so that its clock restarts at 0 too.
         self.plant = Plant::new(self.plant.dynamics().clone(), &self.q_init, &vec![0.0; n])?;
-        self.primed = false;
         self.step_index = 0;
         self.sum_thrust2 = 0.0;
         self.sum_torque2 = 0.0;
         self.summary = DynamicSummary::default();
-        self.v_prev.fill(0.0);
+        self.tau.fill(0.0);
+        self.actuation.pending.fill(0.0);
+        self.actuation.pending_saturation = SaturationReport::NONE;
+        self.actuation.saturation = SaturationReport::NONE;
         Ok(())
     }
 
@@ -263,14 +405,19 @@ impl ClosedLoop {
         &self.plant
     }
 
-    /// The kinematic loop (the resolver and its reference state).
-    pub fn kinematic_loop(&self) -> &KinematicLoop {
-        &self.kin
+    /// The controller (resolver, computed torque and their memory).
+    pub fn control_loop(&self) -> &ControlLoop {
+        &self.control
     }
 
-    /// The controller.
+    /// The computed-torque law.
     pub fn controller(&self) -> &ComputedTorque {
-        &self.controller
+        self.control.controller()
+    }
+
+    /// The trajectory the end-effector follows.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
     }
 
     /// The configuration.
@@ -278,14 +425,24 @@ impl ClosedLoop {
         &self.config
     }
 
-    /// The actuator command of the last step `[F_x, F_y, N, tau_1..]`.
+    /// The actuator command applied over the last step `[F_x, F_y, N, tau_1..]`.
     pub fn tau(&self) -> &[f64] {
         &self.tau
     }
 
-    /// Desired state at the start of the last step: `(q_d, q'_d, q''_d)`.
+    /// Desired state at the start of the last step (of the last tick, with
+    /// [`Sampling`]): `(q_d, q'_d, q''_d)`.
     pub fn desired(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.q0, &self.v0, &self.acc)
+        (
+            self.control.q_d(),
+            self.control.qd_d(),
+            self.control.qdd_d(),
+        )
+    }
+
+    /// Desired state `(q_d, q'_d)` at the start of the last step taken.
+    pub fn desired_at_start(&self) -> (&[f64], &[f64]) {
+        (self.control.q_d(), self.control.qd_d())
     }
 
     /// Figures of merit so far.
@@ -306,93 +463,70 @@ impl ClosedLoop {
         Ok(())
     }
 
-    /// Advance the kinematic loop one step from its current state: `q0`, `v0`
-    /// become that state and the rate the resolver commands there.
-    fn advance_reference(&mut self) -> Result<StepInfo> {
-        self.q0.copy_from_slice(self.kin.state());
-        let info = self.kin.step()?;
-        self.v0.copy_from_slice(self.kin.qdot());
-        Ok(info)
-    }
-
-    /// Desired state `(q_d, q'_d)` at the start of the last step taken.
-    pub fn desired_at_start(&self) -> (&[f64], &[f64]) {
-        (&self.rec_q, &self.rec_v)
-    }
-
     /// One step of the loop: reference, control (Eq. 22), plant (Eq. 21).
     pub fn step(&mut self) -> Result<ClosedLoopStep> {
         let dt = self.config.dt;
-        let measured = self.config.reference == ReferenceSource::Measured;
-        if measured {
-            self.v_prev.copy_from_slice(&self.v0);
-            self.kin.set_state(self.plant.q())?;
-            self.info = self.advance_reference()?;
-            if !self.primed {
-                self.v_prev.copy_from_slice(&self.v0);
-                self.primed = true;
+        // The controller's part at the step's start.
+        let tick = match self.config.sampling {
+            None => {
+                let times = StepTimes::uniform(self.step_index, dt);
+                let traj = &self.trajectory;
+                self.info = self
+                    .control
+                    .advance(self.plant.q(), times, |t| traj.sample(t))?;
+                None
             }
-        } else {
-            if !self.primed {
-                self.info = self.advance_reference()?;
-                self.primed = true;
-            }
-            // One step ahead: the end point of this step and its rate.
-            self.q1.copy_from_slice(self.kin.state());
-            self.next_info = self.kin.step()?;
-            self.v1.copy_from_slice(self.kin.qdot());
-        }
-        self.rec_q.copy_from_slice(&self.q0);
-        self.rec_v.copy_from_slice(&self.v0);
+            Some(s) => Some(self.sampled_tick(s)?),
+        };
         // Figures at the step's start, on the plant's state before the move.
         let q = self.plant.q();
-        let fk = self.kin.resolver().model().forward_kinematics(q);
+        let fk = self.control.resolver().model().forward_kinematics(q);
         let r = self.info.reference.position;
         let ee_error = ((r[0] - fk[0]).powi(2) + (r[1] - fk[1]).powi(2)).sqrt();
         let joint_error = self
-            .q0
+            .control
+            .q_d()
             .iter()
             .zip(q)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        let info = self.info;
         let dist = self.config.disturbances;
-        let timing = self.config.timing;
-        let ClosedLoop {
-            plant,
-            controller,
-            q0,
-            v0,
-            q1,
-            v1,
-            v_prev,
-            qs,
-            vs,
-            acc,
-            tau,
-            ..
-        } = self;
-        let interp = Interp {
-            h: dt,
-            measured,
-            q0,
-            v0,
-            q1,
-            v1,
-            v_prev,
-        };
         let Tracked {
             saturation: sat,
             peak_acceleration: acc_peak,
             power,
-        } = track(
-            plant,
-            controller,
-            &interp,
-            timing,
-            &dist,
-            tau,
-            (qs, vs, acc),
-        )?;
+        } = match tick {
+            None => {
+                let ClosedLoop {
+                    plant,
+                    control,
+                    qs,
+                    vs,
+                    acc,
+                    tau,
+                    config,
+                    ..
+                } = self;
+                let (interp, law) = control.stage_parts();
+                track(
+                    plant,
+                    law,
+                    &interp,
+                    config.timing,
+                    &dist,
+                    tau,
+                    (qs, vs, acc),
+                )?
+            }
+            Some(peak_acceleration) => {
+                let power = power_of(&self.tau, self.plant.qd());
+                self.plant.rk4_step(dt, &self.tau, &dist)?;
+                Tracked {
+                    saturation: self.actuation.saturation,
+                    peak_acceleration,
+                    power,
+                }
+            }
+        };
         check_finite("plant state", self.plant.q())?;
         // Book-keeping.
         let s = &mut self.summary;
@@ -411,21 +545,52 @@ impl ClosedLoop {
             s.saturated_time += dt;
         }
         s.peak_desired_acceleration = s.peak_desired_acceleration.max(acc_peak);
-        if !measured {
-            // Slide the window: this step's end is the next one's start.
-            self.q0.copy_from_slice(&self.q1);
-            self.v0.copy_from_slice(&self.v1);
-            self.info = self.next_info;
-        }
         self.step_index += 1;
         Ok(ClosedLoopStep {
-            kinematic: info,
+            kinematic: self.info,
             saturation: sat,
             end_effector: fk,
             ee_error,
             joint_error,
             power,
         })
+    }
+
+    /// The sampled controller at the start of a step: on a tick (every
+    /// `substeps` steps) the deployable [`ControlLoop::tick`] on the plant's
+    /// state with the trajectory's command there, and the command to apply
+    /// (this tick's, or the last one's with the one-sample delay) into
+    /// `self.tau`. Returns `max |q''_d|` of the tick (0 between ticks).
+    fn sampled_tick(&mut self, s: Sampling) -> Result<f64> {
+        let t = self.time();
+        let reference = self.trajectory.sample(t);
+        let mut peak = 0.0;
+        if self.step_index % self.substeps == 0 {
+            let tick =
+                self.control
+                    .tick(self.plant.q(), self.plant.qd(), &reference, s.period, false)?;
+            peak = self
+                .control
+                .qdd_d()
+                .iter()
+                .fold(0.0f64, |m, a| m.max(a.abs()));
+            let a = &mut self.actuation;
+            if s.one_sample_delay {
+                self.tau.copy_from_slice(&a.pending);
+                a.saturation = a.pending_saturation;
+                a.pending.copy_from_slice(self.control.tau());
+                a.pending_saturation = tick.saturation;
+            } else {
+                self.tau.copy_from_slice(self.control.tau());
+                a.saturation = tick.saturation;
+            }
+            self.info.diagnostics = tick.diagnostics;
+        }
+        // The row's reference is the trajectory now; its diagnostics the last
+        // tick's.
+        self.info.time = t;
+        self.info.reference = reference;
+        Ok(peak)
     }
 
     /// Column names of the dynamic part of a recorded history.
@@ -487,10 +652,15 @@ impl ClosedLoop {
                 st.power,
                 st.saturation.count() as f64,
             ]);
-            h.push_with(&st.kinematic, &self.rec_q, &self.rec_v, &extra);
+            let (q_d, v_d) = self.desired_at_start();
+            h.push_with(&st.kinematic, q_d, v_d, &extra);
         }
         Ok(h)
     }
+}
+
+fn power_of(tau: &[f64], qd: &[f64]) -> f64 {
+    tau.iter().zip(qd).map(|(t, v)| t * v).sum::<f64>().abs()
 }
 
 /// What [`track`] reports of a step.
@@ -524,12 +694,7 @@ pub(crate) fn track(
     interp.at(0.0, qs, vs, acc);
     let peak_acceleration = acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
     let mut sat = controller.step(plant.q(), plant.qd(), qs, vs, acc, tau)?;
-    let power = tau
-        .iter()
-        .zip(plant.qd())
-        .map(|(t, v)| t * v)
-        .sum::<f64>()
-        .abs();
+    let power = power_of(tau, plant.qd());
     let tau: &[f64] = tau;
     match timing {
         ControlTiming::ZeroOrderHold => plant.rk4_step(interp.h, tau, dist)?,
@@ -559,38 +724,4 @@ pub(crate) fn track(
         peak_acceleration,
         power,
     })
-}
-
-/// The reference over one step: cubic Hermite between `(q0, v0)` and
-/// `(q1, v1)`, or in measured mode the linear extrapolation of `(q0, v0)` with
-/// the backward-difference acceleration.
-pub(crate) struct Interp<'a> {
-    pub(crate) h: f64,
-    pub(crate) measured: bool,
-    pub(crate) q0: &'a [f64],
-    pub(crate) v0: &'a [f64],
-    pub(crate) q1: &'a [f64],
-    pub(crate) v1: &'a [f64],
-    pub(crate) v_prev: &'a [f64],
-}
-
-impl Interp<'_> {
-    pub(crate) fn at(&self, s: f64, qs: &mut [f64], vs: &mut [f64], acc: &mut [f64]) {
-        let h = self.h;
-        for i in 0..qs.len() {
-            if self.measured {
-                qs[i] = self.q0[i] + s * self.v0[i];
-                vs[i] = self.v0[i];
-                acc[i] = (self.v0[i] - self.v_prev[i]) / h;
-                continue;
-            }
-            let (p0, m0, m1) = (self.q0[i], self.v0[i], self.v1[i]);
-            let dp = self.q1[i] - p0;
-            let a0 = (6.0 * dp - h * (4.0 * m0 + 2.0 * m1)) / (h * h);
-            let j = (6.0 * h * (m0 + m1) - 12.0 * dp) / (h * h * h);
-            qs[i] = p0 + s * (m0 + s * (0.5 * a0 + s * j / 6.0));
-            vs[i] = m0 + s * (a0 + 0.5 * j * s);
-            acc[i] = a0 + j * s;
-        }
-    }
 }

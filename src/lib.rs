@@ -7,15 +7,19 @@
 
 #![warn(missing_docs)]
 
+pub mod case_study;
 pub mod cli;
 pub mod closed_loop;
 pub mod control;
+pub mod control_loop;
 pub mod dynamics;
 pub mod error;
 pub mod ffi;
 pub mod fmi;
 pub mod model;
 
+pub use case_study::CaseStudy;
+pub use control_loop::{ControlLoop, ControlLoopConfig};
 pub use error::{Error, Result};
 pub use model::UrvmModel;
 pub mod jacobian;

@@ -67,9 +67,10 @@ pub struct KinematicLoop {
 }
 
 /// The integrator and its state and buffers (kept apart from the resolver and
-/// the trajectory so that a step can borrow all three at once).
+/// the trajectory so that a step can borrow all three at once; also the
+/// reference integrator of [`crate::control_loop::ControlLoop`]).
 #[derive(Debug, Clone)]
-struct Stepper {
+pub(crate) struct Stepper {
     integrator: Integrator,
     dt: f64,
     step_index: u64,
@@ -82,6 +83,36 @@ struct Stepper {
 }
 
 impl Stepper {
+    /// An integrator at `q0`, step `dt` (used by [`Stepper::advance`] only).
+    pub(crate) fn new(integrator: Integrator, dt: f64, q0: &[f64]) -> Self {
+        let n = q0.len();
+        Stepper {
+            integrator,
+            dt,
+            step_index: 0,
+            q: q0.to_vec(),
+            q_start: q0.to_vec(),
+            qdot: vec![0.0; n],
+            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            tmp: vec![0.0; n],
+        }
+    }
+
+    /// The state `q`.
+    pub(crate) fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// The state `q`, mutably.
+    pub(crate) fn q_mut(&mut self) -> &mut [f64] {
+        &mut self.q
+    }
+
+    /// The rate at the start of the last step.
+    pub(crate) fn qdot(&self) -> &[f64] {
+        &self.qdot
+    }
+
     fn time(&self) -> f64 {
         self.step_index as f64 * self.dt
     }
@@ -97,8 +128,10 @@ impl Stepper {
         Ok(info)
     }
 
-    /// One step of `dt` from the time `t`, the step counter left alone.
-    fn advance_from<F: FnMut(f64) -> TaskSample>(
+    /// One step of `dt` from the time `t`, the step counter left alone. On
+    /// error `q` is unchanged (the resolver's memory is not: see
+    /// [`Resolver::begin_step`]).
+    pub(crate) fn advance_from<F: FnMut(f64) -> TaskSample>(
         &mut self,
         resolver: &mut Resolver,
         t: f64,
@@ -161,21 +194,11 @@ impl KinematicLoop {
                 format!("must be finite and > 0, got {dt}"),
             ));
         }
-        let n = q0.len();
         Ok(KinematicLoop {
             resolver,
             trajectory,
             q0: q0.to_vec(),
-            st: Stepper {
-                integrator,
-                dt,
-                step_index: 0,
-                q: q0.to_vec(),
-                q_start: q0.to_vec(),
-                qdot: vec![0.0; n],
-                k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-                tmp: vec![0.0; n],
-            },
+            st: Stepper::new(integrator, dt, q0),
         })
     }
 

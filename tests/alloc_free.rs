@@ -2,19 +2,21 @@
 //! thread (the test harness allocates on its own thread meanwhile), checks the
 //! per-step evaluations of the dynamics, the plant and the controller, and
 //! `begin_step` + `rates` of every scheme, `Resolver::step`,
-//! `KinematicLoop::step` and the mobility index and gradient, once the objects
-//! exist, and `fmi2DoStep` through the FMU's exported C functions.
+//! `KinematicLoop::step`, the vehicle's `ControlLoop::tick` (and its memory
+//! save/restore), `ClosedLoop::step` in every mode (sampled too) and the
+//! mobility index and gradient, once the objects exist, and `fmi2DoStep`
+//! through the FMU's exported C functions.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use nalgebra::DMatrix;
-use urvm::cli::CaseStudy;
 use urvm::control::{ComputedTorque, ComputedTorqueConfig};
 use urvm::dynamics::{Disturbances, DynamicsParams, Plant, UrvmDynamics};
 use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_gradient, mobility_index, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
+use urvm::CaseStudy;
 use urvm::{Integrator, KinematicLoop, Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 
 #[path = "common/fmu_host.rs"]
@@ -197,6 +199,89 @@ fn kinematic_loop_steps_do_not_allocate() {
                 integrator.name()
             );
         }
+    }
+}
+
+/// The vehicle's control tick over the case study for every scheme (also
+/// with the reference reset, a reset of the loop and memory round trips): no
+/// heap allocation. (A refused tick allocates its error message.)
+#[test]
+fn control_loop_ticks_and_memory_do_not_allocate() {
+    use urvm::control_loop::{ControlLoop, ControlLoopConfig};
+    let model = UrvmModel::default();
+    let params = DynamicsParams::for_model(&model);
+    let q0 = model.paper_initial_state();
+    for scheme in Scheme::ALL {
+        let states = case_study_states(scheme);
+        let r = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
+        let law = ComputedTorque::new(&model, &params, ComputedTorqueConfig::default()).unwrap();
+        let mut c = ControlLoop::new(r, law, ControlLoopConfig::default()).unwrap();
+        let qd = [0.01; 6];
+        let mut mem = vec![0.0; c.memory_len()];
+        c.tick(&q0, &qd, &states[0].1, 1e-3, false).unwrap();
+        let count = allocations(|| {
+            for (k, (q, s)) in states.iter().enumerate() {
+                c.tick(q, &qd, s, 1e-3, k % 100 == 0).unwrap();
+                if k % 250 == 0 {
+                    c.save_memory(&mut mem).unwrap();
+                    c.restore_memory(&mem).unwrap();
+                }
+            }
+            c.reset();
+            c.tick(&q0, &qd, &states[0].1, 1e-3, false).unwrap();
+        });
+        assert_eq!(
+            count, 0,
+            "`{scheme}`: {count} allocations in the control ticks"
+        );
+    }
+}
+
+/// `ClosedLoop::step` in every mode: continuous and zero-order-hold control,
+/// integrated and measured reference, the sampled controller with and
+/// without the one-sample delay.
+#[test]
+fn closed_loop_steps_do_not_allocate() {
+    use urvm::closed_loop::{ClosedLoopConfig, ControlTiming, ReferenceSource, Sampling};
+    let configs = [
+        ClosedLoopConfig::default(),
+        ClosedLoopConfig {
+            timing: ControlTiming::ZeroOrderHold,
+            ..ClosedLoopConfig::default()
+        },
+        ClosedLoopConfig {
+            reference: ReferenceSource::Measured,
+            ..ClosedLoopConfig::default()
+        },
+        ClosedLoopConfig {
+            sampling: Some(Sampling {
+                period: 0.01,
+                one_sample_delay: true,
+            }),
+            ..ClosedLoopConfig::default()
+        },
+        ClosedLoopConfig {
+            sampling: Some(Sampling {
+                period: 0.001,
+                one_sample_delay: false,
+            }),
+            ..ClosedLoopConfig::default()
+        },
+    ];
+    for cfg in configs {
+        let mut cl = CaseStudy {
+            dynamics: Some(cfg.clone()),
+            ..CaseStudy::default()
+        }
+        .closed_loop()
+        .unwrap();
+        cl.step().unwrap();
+        let count = allocations(|| {
+            for _ in 0..3000 {
+                cl.step().unwrap();
+            }
+        });
+        assert_eq!(count, 0, "{cfg:?}: {count} allocations");
     }
 }
 

@@ -1,9 +1,9 @@
 //! The dynamic loop of Fig. 3 on the Sec. 4 case study: resolver -> computed
 //! torque (Eq. 22) -> URVM dynamics (Eq. 21).
 
-use urvm::cli::CaseStudy;
-use urvm::closed_loop::{ClosedLoop, ClosedLoopConfig, ControlTiming, ReferenceSource};
+use urvm::closed_loop::{ClosedLoop, ClosedLoopConfig, ControlTiming, ReferenceSource, Sampling};
 use urvm::dynamics::{Disturbances, ModelScale};
+use urvm::CaseStudy;
 use urvm::{Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 
 fn case(scheme: Scheme, cfg: ClosedLoopConfig) -> CaseStudy {
@@ -173,5 +173,158 @@ fn history_has_actual_desired_and_actuator_columns() {
         "saturated",
     ] {
         assert!(h.index(c).is_some(), "missing column {c}");
+    }
+}
+
+fn sampled(period: f64, one_sample_delay: bool) -> ClosedLoopConfig {
+    ClosedLoopConfig {
+        sampling: Some(Sampling {
+            period,
+            one_sample_delay,
+        }),
+        ..ClosedLoopConfig::default()
+    }
+}
+
+/// The sampled loop without delay at `h = dt` is the C harness's digital
+/// controller: the resolver's step on its own Euler reference, Eq. 22 with
+/// the backward-difference `q''_d` at the measured state, RK4 of the plant
+/// with the command held. Composed here from `Resolver::step`,
+/// `ComputedTorque::step` and `Plant::rk4_step`: the same plant states and
+/// commands, bit for bit.
+#[test]
+fn sampled_loop_at_dt_is_resolver_and_computed_torque_on_the_plant() {
+    use urvm::control::{ComputedTorque, ComputedTorqueConfig};
+    use urvm::dynamics::{DynamicsParams, Plant, UrvmDynamics};
+    let scheme = Scheme::DexterousStrict;
+    let cs = CaseStudy {
+        duration: 3.0,
+        hold: 0.5,
+        ..case(scheme, sampled(1e-3, false))
+    };
+    let (h, _) = cs.run_dynamic().unwrap();
+    let model = UrvmModel::default();
+    let params = DynamicsParams::for_model(&model);
+    let q0 = model.paper_initial_state();
+    let fk = model.forward_kinematics(&q0);
+    let traj = Trajectory::paper([fk[0], fk[1]], 3.0).unwrap();
+    let mut r = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
+    let mut law = ComputedTorque::new(&model, &params, ComputedTorqueConfig::default()).unwrap();
+    let mut plant = Plant::new(UrvmDynamics::new(&model, params).unwrap(), &q0, &[0.0; 6]).unwrap();
+    let (mut q_ref, mut v, mut v_prev, mut acc, mut tau) =
+        (q0.clone(), [0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
+    let cols = |p: &str| h.index(p).unwrap();
+    let (iq, itau, iqd) = (cols("xv_act"), cols("tau_x"), cols("xv"));
+    assert_eq!(h.rows(), 3500);
+    for k in 0..h.rows() {
+        let row = h.row(k);
+        let cmd = traj.sample(k as f64 * 1e-3);
+        r.step(&q_ref, &cmd, 1e-3, &mut v).unwrap();
+        for i in 0..6 {
+            acc[i] = if k == 0 {
+                0.0
+            } else {
+                (v[i] - v_prev[i]) / 1e-3
+            };
+        }
+        law.step(plant.q(), plant.qd(), &q_ref, &v, &acc, &mut tau)
+            .unwrap();
+        for i in 0..6 {
+            assert_eq!(row[iq + i].to_bits(), plant.q()[i].to_bits(), "q at {k}");
+            assert_eq!(row[itau + i].to_bits(), tau[i].to_bits(), "tau at {k}");
+            assert_eq!(row[iqd + i].to_bits(), q_ref[i].to_bits(), "q_d at {k}");
+        }
+        plant.rk4_step(1e-3, &tau, &Disturbances::NONE).unwrap();
+        for i in 0..6 {
+            q_ref[i] += 1e-3 * v[i];
+        }
+        v_prev = v;
+    }
+}
+
+/// With the one-sample delay at `h = 10 dt`: the controller ticks on the
+/// plant state every 10th step, the command is 0 over the first period and
+/// each tick's command is applied over the next period, held over its 10 RK4
+/// sub-steps: as a master that steps a controller FMU and a plant FMU side
+/// by side. Composed here from `ControlLoop::tick` and `Plant::rk4_step`.
+#[test]
+fn one_sample_delay_applies_each_tick_over_the_next_period() {
+    use urvm::control::{ComputedTorque, ComputedTorqueConfig};
+    use urvm::control_loop::{ControlLoop, ControlLoopConfig};
+    use urvm::dynamics::{DynamicsParams, Plant, UrvmDynamics};
+    let scheme = Scheme::DexterousStrict;
+    let cs = CaseStudy {
+        duration: 3.0,
+        hold: 0.5,
+        ..case(scheme, sampled(0.01, true))
+    };
+    let (h, _) = cs.run_dynamic().unwrap();
+    let model = UrvmModel::default();
+    let params = DynamicsParams::for_model(&model);
+    let q0 = model.paper_initial_state();
+    let fk = model.forward_kinematics(&q0);
+    let traj = Trajectory::paper([fk[0], fk[1]], 3.0).unwrap();
+    let r = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
+    let law = ComputedTorque::new(&model, &params, ComputedTorqueConfig::default()).unwrap();
+    let mut c = ControlLoop::new(r, law, ControlLoopConfig::default()).unwrap();
+    let mut plant = Plant::new(UrvmDynamics::new(&model, params).unwrap(), &q0, &[0.0; 6]).unwrap();
+    let (mut applied, mut pending) = ([0.0; 6], [0.0; 6]);
+    let (iq, itau) = (h.index("xv_act").unwrap(), h.index("tau_x").unwrap());
+    for k in 0..h.rows() {
+        if k % 10 == 0 {
+            let cmd = traj.sample(k as f64 * 1e-3);
+            c.tick(plant.q(), plant.qd(), &cmd, 0.01, false).unwrap();
+            applied = pending;
+            pending.copy_from_slice(c.tau());
+        }
+        let row = h.row(k);
+        for i in 0..6 {
+            assert_eq!(row[iq + i].to_bits(), plant.q()[i].to_bits(), "q at {k}");
+            assert_eq!(row[itau + i].to_bits(), applied[i].to_bits(), "tau at {k}");
+        }
+        if k < 10 {
+            assert!(applied.iter().all(|&t| t == 0.0));
+        }
+        plant.rk4_step(1e-3, &applied, &Disturbances::NONE).unwrap();
+    }
+}
+
+/// The loop as a co-simulation of a controller FMU and a plant FMU would
+/// run it is stable on the case study at 1 ms and 10 ms communication steps,
+/// with and without the one-sample delay, and stays within a millimetre of
+/// the end-effector trajectory without saturating (the figures of README).
+#[test]
+fn sampled_loop_is_stable_at_1_and_10_ms() {
+    for (period, delay, bound) in [
+        (1e-3, true, 5e-5),
+        (1e-3, false, 5e-5),
+        (1e-2, true, 5e-4),
+        (1e-2, false, 5e-4),
+    ] {
+        let (h, s) = case(Scheme::DexterousStrict, sampled(period, delay))
+            .run_dynamic()
+            .unwrap();
+        assert_eq!(h.rows(), 12_000);
+        assert!(
+            s.max_ee_error < bound,
+            "h = {period}, delay {delay}: {}",
+            s.max_ee_error
+        );
+        assert_eq!(s.saturated_time, 0.0, "h = {period}, delay {delay}");
+        // The end: at rest at the goal.
+        let last = h.row(h.rows() - 1);
+        let xe = last[h.index("xe_act").unwrap()];
+        let ye = last[h.index("ye_act").unwrap()];
+        assert!((xe - 5.0).abs() < 1e-4 && (ye - 3.0 * 3f64.sqrt()).abs() < 1e-4);
+    }
+}
+
+/// A sample period that is not a whole multiple of `dt`, or not positive,
+/// is refused.
+#[test]
+fn sample_period_must_be_a_multiple_of_dt() {
+    for p in [0.0105, 0.0, -0.01, 5e-4, f64::NAN] {
+        let e = case(Scheme::DexterousStrict, sampled(p, true)).closed_loop();
+        assert!(e.is_err(), "period {p} accepted");
     }
 }

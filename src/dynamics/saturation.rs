@@ -76,6 +76,11 @@ impl SaturationReport {
         self.bits
     }
 
+    /// The report of the bit mask `bits` (as [`SaturationReport::bits`] gives).
+    pub fn from_bits(bits: u64) -> SaturationReport {
+        SaturationReport { bits }
+    }
+
     fn set(&mut self, channel: usize) {
         self.bits |= 1u64 << channel;
     }

@@ -251,6 +251,7 @@ pub unsafe extern "C" fn urvm_closed_loop_create(
                 integrator,
                 reference,
                 timing,
+                sampling: None,
                 plant,
                 controller,
                 disturbances: Disturbances {

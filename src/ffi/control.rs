@@ -13,6 +13,7 @@ use super::resolver::{read_command, reset_requested, UrvmDiagnostics, UrvmResolv
 use super::status::{call, FfiResult, UrvmStatus};
 use super::URVM_MAX_DOF;
 use crate::control::{ComputedTorque, ComputedTorqueConfig, Gains, DEFAULT_KC, DEFAULT_KV};
+use crate::control_loop::{ControlLoop, ControlLoopConfig};
 use crate::dynamics::{Disturbances, ModelScale, SaturationReport};
 use crate::error::{check_finite, Error};
 
@@ -150,6 +151,12 @@ unsafe impl Versioned for UrvmControlReport {
 impl UrvmControlReport {
     /// What the last step of `ctrl` did, which clipped the channels `sat`.
     fn of(sat: SaturationReport, ctrl: &ComputedTorque) -> Self {
+        Self::from_parts(sat, ctrl.demand(), ctrl.commanded_acceleration())
+    }
+
+    /// The report of a step that clipped `sat`, with the unclipped `demand`
+    /// and the commanded acceleration `accel`.
+    fn from_parts(sat: SaturationReport, demand: &[f64], accel: &[f64]) -> Self {
         let mut r = UrvmControlReport {
             struct_size: 0,
             n_saturated: sat.count(),
@@ -157,9 +164,8 @@ impl UrvmControlReport {
             demand: [0.0; URVM_MAX_DOF],
             commanded_acceleration: [0.0; URVM_MAX_DOF],
         };
-        let n = ctrl.demand().len();
-        r.demand[..n].copy_from_slice(ctrl.demand());
-        r.commanded_acceleration[..n].copy_from_slice(ctrl.commanded_acceleration());
+        r.demand[..demand.len()].copy_from_slice(demand);
+        r.commanded_acceleration[..accel.len()].copy_from_slice(accel);
         r
     }
 }
@@ -316,20 +322,13 @@ pub unsafe extern "C" fn urvm_controller_step(
 
 /// The vehicle-side control loop of Fig. 3 on measurements: the resolver
 /// ("RR") and the computed-torque controller ("MC") in one step, at the
-/// vehicle's own rate. One thread at a time.
+/// vehicle's own rate: the Rust `ControlLoop` with its default (deployable)
+/// settings. One thread at a time.
 pub struct UrvmControlLoop {
     header: Header,
-    resolver: crate::resolver::Resolver,
-    ctrl: ComputedTorque,
+    control: ControlLoop,
     q: Vec<f64>,
     qd: Vec<f64>,
-    q_ref: Vec<f64>,
-    v: Vec<f64>,
-    v_prev: Vec<f64>,
-    acc: Vec<f64>,
-    tau: Vec<f64>,
-    has_reference: bool,
-    has_prev_rate: bool,
 }
 
 impl Handle for UrvmControlLoop {
@@ -362,22 +361,13 @@ pub unsafe extern "C" fn urvm_control_loop_create(
             let rp = UrvmResolverParams::read(resolver_params, "resolver_params", &m)?;
             let pp = UrvmDynamicsParams::read(plant_params, "plant_params", &m)?;
             let config = UrvmControllerParams::read(controller_params, "controller_params", n)?;
-            let ctrl = ComputedTorque::new(&m, &pp, config)?;
+            let law = ComputedTorque::new(&m, &pp, config)?;
             let resolver = crate::resolver::Resolver::new(m, rp)?;
-            let z = vec![0.0; n];
             Ok(UrvmControlLoop {
                 header,
-                resolver,
-                ctrl,
-                q: z.clone(),
-                qd: z.clone(),
-                q_ref: z.clone(),
-                v: z.clone(),
-                v_prev: z.clone(),
-                acc: z.clone(),
-                tau: z,
-                has_reference: false,
-                has_prev_rate: false,
+                control: ControlLoop::new(resolver, law, ControlLoopConfig::default())?,
+                q: vec![0.0; n],
+                qd: vec![0.0; n],
             })
         })
     })
@@ -407,9 +397,7 @@ pub unsafe extern "C" fn urvm_control_loop_reset(control_loop: *mut UrvmControlL
             control_loop,
             "control_loop",
             |c| {
-                c.resolver.reset();
-                c.has_reference = false;
-                c.has_prev_rate = false;
+                c.control.reset();
                 Ok(())
             },
         )
@@ -480,33 +468,17 @@ pub unsafe extern "C" fn urvm_control_loop_step(
                 check_out(tau, tau_len, n, "tau")?;
                 let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
                 let report = VersionedOut::optional(report, "report")?;
-                // Every argument is checked above, before any state changes.
-                if reset || !c.has_reference {
-                    c.q_ref.copy_from_slice(&c.q);
-                }
-                c.resolver.begin_step(&c.q_ref, dt)?;
-                let d = c.resolver.rates(&c.q_ref, &cmd, &mut c.v)?;
-                for i in 0..n {
-                    c.acc[i] = if c.has_prev_rate {
-                        (c.v[i] - c.v_prev[i]) / dt
-                    } else {
-                        0.0
-                    };
-                }
-                let sat = c
-                    .ctrl
-                    .step(&c.q, &c.qd, &c.q_ref, &c.v, &c.acc, &mut c.tau)?;
-                write_out(qdot_ref, &c.v);
-                write_out(q_ref, &c.q_ref);
-                write_out(tau, &c.tau);
-                diagnostics.write(UrvmDiagnostics::from(&d));
-                report.write(UrvmControlReport::of(sat, &c.ctrl));
-                for i in 0..n {
-                    c.q_ref[i] += dt * c.v[i];
-                }
-                c.v_prev.copy_from_slice(&c.v);
-                c.has_reference = true;
-                c.has_prev_rate = true;
+                // Every argument is checked above; a refused step changes nothing.
+                let tick = c.control.tick(&c.q, &c.qd, &cmd, dt, reset)?;
+                write_out(qdot_ref, c.control.qd_d());
+                write_out(q_ref, c.control.q_d());
+                write_out(tau, c.control.tau());
+                diagnostics.write(UrvmDiagnostics::from(&tick.diagnostics));
+                report.write(UrvmControlReport::from_parts(
+                    tick.saturation,
+                    c.control.demand(),
+                    c.control.commanded_acceleration(),
+                ));
                 Ok(())
             },
         )

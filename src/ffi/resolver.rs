@@ -76,7 +76,8 @@ fn scheme_of(v: u32) -> FfiResult<Scheme> {
 }
 
 /// Parameters of a resolver; `urvm_resolver_params_default` gives the paper's
-/// Sec. 4 setting with the `dexterous` scheme. Versioned: set `struct_size` to
+/// Sec. 4 setting with the `dexterous-strict` scheme (`URVM_SCHEME_DEXTEROUS`
+/// is Eq. 19 as printed). Versioned: set `struct_size` to
 /// `sizeof(UrvmResolverParams)` first.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,12 +146,13 @@ impl UrvmResolverParams {
         }
     }
 
-    /// The paper's defaults for an arm of `n_links` (scheme `dexterous`).
+    /// The paper's defaults for an arm of `n_links` (scheme
+    /// `dexterous-strict`, [`crate::case_study::DEFAULT_SCHEME`]).
     pub(crate) fn paper(n_links: usize) -> FfiResult<Self> {
         let model = crate::UrvmModel::new(1.0, &vec![1.0; n_links])?;
         Ok(Self::from_params(&ResolverParams::paper(
             &model,
-            Scheme::Dexterous,
+            crate::case_study::DEFAULT_SCHEME,
         )))
     }
 
@@ -339,7 +341,8 @@ pub unsafe extern "C" fn urvm_scheme_from_name(
 
 /// Fill `params` with the paper's Sec. 4 parameters for an arm of `n_links`
 /// (1..=URVM_MAX_LINKS; every extra arm joint gets weight 1), scheme
-/// `URVM_SCHEME_DEXTEROUS`.
+/// `URVM_SCHEME_DEXTEROUS_STRICT` (set `URVM_SCHEME_DEXTEROUS` for Eq. 19 as
+/// printed).
 ///
 /// # Safety
 /// `params` must be NULL or point to a `UrvmResolverParams` whose `struct_size` is set.

@@ -599,7 +599,7 @@ impl FmuModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cli::CaseStudy;
+    use crate::case_study::CaseStudy;
     use crate::fmi::variables::table;
 
     fn outputs_at_steps(scheme: Scheme, dynamics: bool, h: f64, steps: usize) -> Vec<Values> {

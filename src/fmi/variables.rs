@@ -5,7 +5,7 @@
 //! and writes its outputs through the value references of [`vr`].
 //!
 //! The start values are those of the paper's Sec. 4 case study, taken from the
-//! library's own defaults ([`crate::cli::CaseStudy`], [`UrvmModel::default`],
+//! library's own defaults ([`crate::case_study::CaseStudy`], [`UrvmModel::default`],
 //! [`ResolverParams::paper`]), so that the FMU's defaults cannot drift from the
 //! CLI's.
 //!
@@ -16,7 +16,7 @@
 
 use std::sync::OnceLock;
 
-use crate::cli::CaseStudy;
+use crate::case_study::CaseStudy;
 use crate::control::{DEFAULT_KC, DEFAULT_KV};
 use crate::dynamics::DynamicsParams;
 use crate::model::{UrvmModel, VEHICLE_DOF};
@@ -457,7 +457,12 @@ struct Defaults {
 }
 
 fn defaults() -> Defaults {
-    let cs = CaseStudy::default();
+    // The FMU's start value of `scheme` stays `dexterous` until the FMI layer
+    // switches it (the case study's default is now `dexterous-strict`).
+    let cs = CaseStudy {
+        scheme: Scheme::Dexterous,
+        ..CaseStudy::default()
+    };
     let model = UrvmModel::default();
     debug_assert_eq!(model.n_links(), N_LINKS);
     let q0 = model.paper_initial_state();

@@ -10,7 +10,7 @@
 use std::fmt::Write as _;
 use std::sync::OnceLock;
 
-use crate::cli::CaseStudy;
+use crate::case_study::CaseStudy;
 use crate::resolver::Scheme;
 
 use super::variables::{table, Causality, Feedthrough, VarType, Variable, LOG_CATEGORIES, UNITS};

@@ -606,7 +606,7 @@ static void test_errors(void) {
   rb.struct_size = 3;
   EXPECT(URVM_STATUS_VERSION_MISMATCH, urvm_resolver_params_default(&rb, 3));
   OK(urvm_resolver_params_default(&rp, 3));
-  CHECK(rp.scheme == URVM_SCHEME_DEXTEROUS && rp.n_dof == N && rp.lambda == 10.0 &&
+  CHECK(rp.scheme == URVM_SCHEME_DEXTEROUS_STRICT && rp.n_dof == N && rp.lambda == 10.0 &&
             rp.rho_bar == 1.3 && rp.winv[2] == 1e-8 && rp.ks[2] == 100.0,
         "paper defaults");
   EXPECT(URVM_STATUS_NULL_POINTER, urvm_resolver_create(NULL, &rp, &r2));

@@ -238,7 +238,7 @@ pub fn pilot_commands(steps: usize) -> Vec<[f64; 4]> {
     let model = UrvmModel::default();
     let q0 = model.paper_initial_state();
     let fk = model.forward_kinematics(&q0);
-    let duration = urvm::cli::CaseStudy::default().duration;
+    let duration = urvm::CaseStudy::default().duration;
     let traj = Trajectory::paper([fk[0], fk[1]], duration).expect("the paper's trajectory");
     (0..steps)
         .map(|k| {

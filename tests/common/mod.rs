@@ -5,10 +5,10 @@
 
 use std::sync::OnceLock;
 
-use urvm::cli::CaseStudy;
 use urvm::dynamics::{DynamicsParams, LinkParams, UrvmDynamics};
 use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_index, MobilityWorkspace};
+use urvm::CaseStudy;
 use urvm::{History, Integrator, Scheme, Trajectory, UrvmModel};
 
 /// SplitMix64: a small deterministic generator, no dependency.
@@ -131,7 +131,7 @@ pub fn rho_at(model: &UrvmModel, q: &[f64]) -> f64 {
     mobility_index(&kin, &mut ws).rho
 }
 
-/// The paper's Sec. 4 case study (defaults of `cli::CaseStudy`) with `scheme`
+/// The paper's Sec. 4 case study (defaults of `urvm::CaseStudy`) with `scheme`
 /// and `integrator`.
 pub fn kinematic_case_study(scheme: Scheme, integrator: Integrator) -> History {
     CaseStudy {
