@@ -50,6 +50,8 @@ fn main() {
         let model = UrvmModel::new(1.0, &vec![1.0; n]).unwrap();
         let nd = model.n_dof();
         let h = CaseStudy {
+            // The states of Eq. 19 as printed (the old default scheme).
+            scheme: Scheme::Dexterous,
             model: model.clone(),
             ..CaseStudy::default()
         }

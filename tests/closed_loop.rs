@@ -186,6 +186,31 @@ fn sampled(period: f64, one_sample_delay: bool) -> ClosedLoopConfig {
     }
 }
 
+/// The case study's parts for `scheme`, composed by hand: its trajectory of
+/// `duration` seconds, a resolver, the computed-torque law and the plant at
+/// rest in `q0`.
+fn hand_parts(
+    scheme: Scheme,
+    duration: f64,
+) -> (
+    Trajectory,
+    Resolver,
+    urvm::control::ComputedTorque,
+    urvm::dynamics::Plant,
+) {
+    use urvm::control::{ComputedTorque, ComputedTorqueConfig};
+    use urvm::dynamics::{DynamicsParams, Plant, UrvmDynamics};
+    let model = UrvmModel::default();
+    let params = DynamicsParams::for_model(&model);
+    let q0 = model.paper_initial_state();
+    let fk = model.forward_kinematics(&q0);
+    let traj = Trajectory::paper([fk[0], fk[1]], duration).unwrap();
+    let r = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
+    let law = ComputedTorque::new(&model, &params, ComputedTorqueConfig::default()).unwrap();
+    let plant = Plant::new(UrvmDynamics::new(&model, params).unwrap(), &q0, &[0.0; 6]).unwrap();
+    (traj, r, law, plant)
+}
+
 /// The sampled loop without delay at `h = dt` is the C harness's digital
 /// controller: the resolver's step on its own Euler reference, Eq. 22 with
 /// the backward-difference `q''_d` at the measured state, RK4 of the plant
@@ -194,8 +219,6 @@ fn sampled(period: f64, one_sample_delay: bool) -> ClosedLoopConfig {
 /// commands, bit for bit.
 #[test]
 fn sampled_loop_at_dt_is_resolver_and_computed_torque_on_the_plant() {
-    use urvm::control::{ComputedTorque, ComputedTorqueConfig};
-    use urvm::dynamics::{DynamicsParams, Plant, UrvmDynamics};
     let scheme = Scheme::DexterousStrict;
     let cs = CaseStudy {
         duration: 3.0,
@@ -203,14 +226,8 @@ fn sampled_loop_at_dt_is_resolver_and_computed_torque_on_the_plant() {
         ..case(scheme, sampled(1e-3, false))
     };
     let (h, _) = cs.run_dynamic().unwrap();
-    let model = UrvmModel::default();
-    let params = DynamicsParams::for_model(&model);
-    let q0 = model.paper_initial_state();
-    let fk = model.forward_kinematics(&q0);
-    let traj = Trajectory::paper([fk[0], fk[1]], 3.0).unwrap();
-    let mut r = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
-    let mut law = ComputedTorque::new(&model, &params, ComputedTorqueConfig::default()).unwrap();
-    let mut plant = Plant::new(UrvmDynamics::new(&model, params).unwrap(), &q0, &[0.0; 6]).unwrap();
+    let (traj, mut r, mut law, mut plant) = hand_parts(scheme, 3.0);
+    let q0 = UrvmModel::default().paper_initial_state();
     let (mut q_ref, mut v, mut v_prev, mut acc, mut tau) =
         (q0.clone(), [0.0; 6], [0.0; 6], [0.0; 6], [0.0; 6]);
     let cols = |p: &str| h.index(p).unwrap();
@@ -249,9 +266,7 @@ fn sampled_loop_at_dt_is_resolver_and_computed_torque_on_the_plant() {
 /// by side. Composed here from `ControlLoop::tick` and `Plant::rk4_step`.
 #[test]
 fn one_sample_delay_applies_each_tick_over_the_next_period() {
-    use urvm::control::{ComputedTorque, ComputedTorqueConfig};
     use urvm::control_loop::{ControlLoop, ControlLoopConfig};
-    use urvm::dynamics::{DynamicsParams, Plant, UrvmDynamics};
     let scheme = Scheme::DexterousStrict;
     let cs = CaseStudy {
         duration: 3.0,
@@ -259,15 +274,8 @@ fn one_sample_delay_applies_each_tick_over_the_next_period() {
         ..case(scheme, sampled(0.01, true))
     };
     let (h, _) = cs.run_dynamic().unwrap();
-    let model = UrvmModel::default();
-    let params = DynamicsParams::for_model(&model);
-    let q0 = model.paper_initial_state();
-    let fk = model.forward_kinematics(&q0);
-    let traj = Trajectory::paper([fk[0], fk[1]], 3.0).unwrap();
-    let r = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
-    let law = ComputedTorque::new(&model, &params, ComputedTorqueConfig::default()).unwrap();
+    let (traj, r, law, mut plant) = hand_parts(scheme, 3.0);
     let mut c = ControlLoop::new(r, law, ControlLoopConfig::default()).unwrap();
-    let mut plant = Plant::new(UrvmDynamics::new(&model, params).unwrap(), &q0, &[0.0; 6]).unwrap();
     let (mut applied, mut pending) = ([0.0; 6], [0.0; 6]);
     let (iq, itau) = (h.index("xv_act").unwrap(), h.index("tau_x").unwrap());
     for k in 0..h.rows() {
@@ -326,5 +334,27 @@ fn sample_period_must_be_a_multiple_of_dt() {
     for p in [0.0105, 0.0, -0.01, 5e-4, f64::NAN] {
         let e = case(Scheme::DexterousStrict, sampled(p, true)).closed_loop();
         assert!(e.is_err(), "period {p} accepted");
+    }
+}
+
+/// Reset brings a sampled loop (either delay, either reference source) back
+/// to its start: the second run equals the first.
+#[test]
+fn reset_reproduces_the_first_sampled_run() {
+    for (period, delay, reference) in [
+        (0.01, true, ReferenceSource::Integrated),
+        (0.002, false, ReferenceSource::Measured),
+    ] {
+        let cfg = ClosedLoopConfig {
+            reference,
+            ..sampled(period, delay)
+        };
+        let mut cl = case(Scheme::DexterousStrict, cfg).closed_loop().unwrap();
+        let a = cl.run(1.0).unwrap();
+        cl.reset().unwrap();
+        let b = cl.run(1.0).unwrap();
+        assert_eq!(a, b, "{period} {delay} {reference:?}");
+        let s = cl.summary();
+        assert!(s.max_ee_error < 1e-3, "{reference:?}: {}", s.max_ee_error);
     }
 }

@@ -404,3 +404,100 @@ fn measured_reference_follows_the_measurement() {
         assert_eq!(bits(c.q_d()), bits(&q));
     }
 }
+
+/// Issue 12 D through the C API: a `urvm_control_loop_step` refused after
+/// some steps (`dt = 4.9e-324`: NON_FINITE/NUMERICAL; `q[0] = 1e308` with the
+/// reference reset: NUMERICAL) leaves the handle as its twin that never saw
+/// the call: their next steps are bitwise the same.
+#[test]
+fn a_refused_c_control_loop_step_changes_nothing() {
+    use std::ptr::null_mut;
+    use urvm::ffi::*;
+    fn size<T>() -> u32 {
+        std::mem::size_of::<T>() as u32
+    }
+    fn ok(s: UrvmStatus) {
+        assert_eq!(s, UrvmStatus::Ok);
+    }
+    // SAFETY: every struct is zeroed then given its struct_size; every array
+    // is valid for the length passed; handles are created before use and
+    // freed once.
+    unsafe {
+        let mut mp: UrvmModelParams = std::mem::zeroed();
+        mp.struct_size = size::<UrvmModelParams>();
+        ok(urvm_model_params_default(&mut mp));
+        let mut model = null_mut();
+        ok(urvm_model_create(&mp, &mut model));
+        let mut rp: UrvmResolverParams = std::mem::zeroed();
+        rp.struct_size = size::<UrvmResolverParams>();
+        ok(urvm_resolver_params_default(&mut rp, 3));
+        let mut dp: UrvmDynamicsParams = std::mem::zeroed();
+        dp.struct_size = size::<UrvmDynamicsParams>();
+        ok(urvm_dynamics_params_default(&mut dp, model));
+        let mut cp: UrvmControllerParams = std::mem::zeroed();
+        cp.struct_size = size::<UrvmControllerParams>();
+        ok(urvm_controller_params_default(&mut cp, 3));
+        let mut q0 = [0.0; 6];
+        ok(urvm_model_initial_state(model, q0.as_mut_ptr(), 6));
+        let qd = [0.0; 6];
+        let step = |lo: *mut UrvmControlLoop, q: &[f64; 6], k: usize, dt: f64, flags: u32| {
+            let (mut v, mut qr, mut tau) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+            let pos = [3.0 + 1e-4 * k as f64, 1.7320508075688772];
+            let vel = [0.1, 0.0];
+            let s = urvm_control_loop_step(
+                lo,
+                q.as_ptr(),
+                6,
+                qd.as_ptr(),
+                6,
+                pos.as_ptr(),
+                2,
+                vel.as_ptr(),
+                2,
+                dt,
+                flags,
+                v.as_mut_ptr(),
+                6,
+                qr.as_mut_ptr(),
+                6,
+                tau.as_mut_ptr(),
+                6,
+                std::ptr::null_mut(),
+                std::ptr::null_mut(),
+            );
+            let mut out: Vec<u64> = v
+                .iter()
+                .chain(&qr)
+                .chain(&tau)
+                .map(|x| x.to_bits())
+                .collect();
+            out.push(s as u64);
+            out
+        };
+        let mut huge = q0;
+        huge[0] = 1e308;
+        for (what, q_bad, dt_bad, flags) in [
+            ("dt = 4.9e-324", q0, 4.9e-324, 0),
+            ("q[0] = 1e308", huge, 1e-3, URVM_STEP_RESET_REFERENCE),
+        ] {
+            let (mut a, mut b) = (null_mut(), null_mut());
+            ok(urvm_control_loop_create(model, &rp, &dp, &cp, &mut a));
+            ok(urvm_control_loop_create(model, &rp, &dp, &cp, &mut b));
+            for k in 0..20 {
+                assert_eq!(step(a, &q0, k, 1e-3, 0), step(b, &q0, k, 1e-3, 0));
+            }
+            let refused = step(a, &q_bad, 20, dt_bad, flags);
+            assert_ne!(*refused.last().unwrap(), UrvmStatus::Ok as u64, "{what}");
+            for k in 20..200 {
+                assert_eq!(
+                    step(a, &q0, k, 1e-3, 0),
+                    step(b, &q0, k, 1e-3, 0),
+                    "{what}: {k}"
+                );
+            }
+            ok(urvm_control_loop_free(a));
+            ok(urvm_control_loop_free(b));
+        }
+        ok(urvm_model_free(model));
+    }
+}
