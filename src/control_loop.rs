@@ -53,8 +53,9 @@
 use crate::control::ComputedTorque;
 use crate::dynamics::SaturationReport;
 use crate::error::{check_finite, check_len, Error, Result};
+use crate::reference::ReferenceGenerator;
 use crate::resolver::{Diagnostics, Resolver, ResolverMemory, StationLatch, StepLatch};
-use crate::simulation::{Integrator, StepInfo, Stepper};
+use crate::simulation::{Integrator, StepInfo};
 use crate::trajectory::TaskSample;
 
 /// Where the resolver's state `q_d` comes from.
@@ -266,28 +267,16 @@ impl Frame {
     }
 }
 
-/// What is rolled back when a tick fails.
-#[derive(Debug, Clone)]
-struct Backup {
-    memory: ResolverMemory,
-    q: Vec<f64>,
-}
-
 /// The vehicle's controller (Fig. 3: "RR" and "MC"): see the module docs.
 /// [`ControlLoop::tick`] and [`ControlLoop::advance`] do not allocate.
 #[derive(Debug, Clone)]
 pub struct ControlLoop {
-    resolver: Resolver,
+    /// The resolver and its integrated reference `q_d`.
+    reference: ReferenceGenerator,
     law: ComputedTorque,
     config: ControlLoopConfig,
-    /// The reference integrator; its state is `q_d` at the next tick.
-    stepper: Stepper,
-    /// A tick (or step) since construction or reset: the loop has its own
-    /// reference state and a previous rate.
-    primed: bool,
     cur: Frame,
     next: Frame,
-    backup: Backup,
 }
 
 /// Layout tag of a saved memory (first entry).
@@ -314,19 +303,12 @@ impl ControlLoop {
                 "its model's geometry differs from the resolver's",
             ));
         }
-        let q = vec![0.0; n];
         Ok(ControlLoop {
-            stepper: Stepper::new(config.integrator, 1.0, &q),
-            resolver,
+            reference: ReferenceGenerator::new(resolver, config.integrator),
             law,
             config,
-            primed: false,
             cur: Frame::new(n),
             next: Frame::new(n),
-            backup: Backup {
-                memory: ResolverMemory::default(),
-                q,
-            },
         })
     }
 
@@ -342,13 +324,13 @@ impl ControlLoop {
 
     /// The resolver.
     pub fn resolver(&self) -> &Resolver {
-        &self.resolver
+        self.reference.resolver()
     }
 
     /// The resolver, mutably (a retune with [`Resolver::set_params`], or a
     /// [`Resolver::preview`]).
     pub fn resolver_mut(&mut self) -> &mut Resolver {
-        &mut self.resolver
+        self.reference.resolver_mut()
     }
 
     /// The computed-torque law.
@@ -365,9 +347,7 @@ impl ControlLoop {
     /// with `q''_d = 0`, and the resolver's memory is cleared; the outputs are
     /// zero.
     pub fn reset(&mut self) {
-        self.resolver.reset();
-        self.primed = false;
-        self.stepper.q_mut().fill(0.0);
+        self.reference.reset();
         self.cur.clear();
         self.next.clear();
     }
@@ -375,7 +355,7 @@ impl ControlLoop {
     /// Whether the loop has a reference state (a tick since construction or
     /// [`ControlLoop::reset`]).
     pub fn has_reference(&self) -> bool {
-        self.primed
+        self.reference.is_primed()
     }
 
     /// `q_d(t_k)` of the last tick: the reference that [`ControlLoop::tau`]
@@ -396,7 +376,7 @@ impl ControlLoop {
 
     /// The reference state the next tick starts from (`q_d(t_k+1)`, integrated).
     pub fn integrated_reference(&self) -> &[f64] {
-        self.stepper.q()
+        self.reference.state()
     }
 
     /// The actuator command of the last tick `[F_x, F_y, N, tau_1..]` (WORLD
@@ -451,7 +431,7 @@ impl ControlLoop {
         let cmd = *command;
         self.prepare(q, StepTimes::single(0.0, h), reset_reference, |_| cmd)?;
         if let Err(e) = self.control_at_tick(q, qd) {
-            self.rollback();
+            self.reference.rollback();
             return Err(e);
         }
         self.commit();
@@ -508,9 +488,8 @@ impl ControlLoop {
         self.cur.interp(self.config.interpolation)
     }
 
-    /// Compute the step into `self.next`, with a backup of what it changes
-    /// elsewhere (the resolver's memory, the reference state); on error that
-    /// is restored.
+    /// Compute the step into `self.next`; on error the reference is rolled
+    /// back (see [`ReferenceGenerator::prepare`]).
     fn prepare<F: FnMut(f64) -> TaskSample>(
         &mut self,
         q: &[f64],
@@ -518,51 +497,51 @@ impl ControlLoop {
         reset_reference: bool,
         mut reference: F,
     ) -> Result<()> {
-        self.resolver.model().check_state(q)?;
-        for (name, v) in [("h", times.h), ("h_next", times.h_next)] {
-            if !v.is_finite() {
-                return Err(Error::NonFinite { what: name });
-            }
-            if v <= 0.0 {
-                return Err(Error::invalid(name, format!("must be > 0, got {v:e}")));
-            }
+        if !times.h_next.is_finite() {
+            return Err(Error::NonFinite { what: "h_next" });
         }
-        self.backup.memory = self.resolver.memory();
-        self.backup.q.copy_from_slice(self.stepper.q());
-        let out = self.prepare_inner(q, times, reset_reference, &mut reference);
+        if times.h_next <= 0.0 {
+            return Err(Error::invalid(
+                "h_next",
+                format!("must be > 0, got {:e}", times.h_next),
+            ));
+        }
+        let from_measurement =
+            reset_reference || self.config.reference == ReferenceSource::Measured;
+        let primed = self.reference.is_primed();
+        let info = self
+            .reference
+            .prepare(q, from_measurement, times.t, times.h, &mut reference)?;
+        let out = self.frame_after(primed, times, info, &mut reference);
         if out.is_err() {
-            self.rollback();
+            self.reference.rollback();
         }
         out
     }
 
-    fn prepare_inner<F: FnMut(f64) -> TaskSample>(
+    /// The rest of `self.next` after the reference step.
+    fn frame_after<F: FnMut(f64) -> TaskSample>(
         &mut self,
-        q: &[f64],
+        primed: bool,
         times: StepTimes,
-        reset_reference: bool,
+        info: StepInfo,
         reference: &mut F,
     ) -> Result<()> {
         let n = self.n_dof();
-        if reset_reference || !self.primed || self.config.reference == ReferenceSource::Measured {
-            self.stepper.q_mut().copy_from_slice(q);
-        }
         let f = &mut self.next;
-        f.q0.copy_from_slice(self.stepper.q());
-        let info =
-            self.stepper
-                .advance_from(&mut self.resolver, times.t, times.h, &mut *reference)?;
-        f.v0.copy_from_slice(self.stepper.qdot());
-        if self.primed {
+        f.q0.copy_from_slice(self.reference.state_at_start());
+        f.v0.copy_from_slice(self.reference.rate());
+        if primed {
             f.v_prev.copy_from_slice(&self.cur.v0);
         } else {
             f.v_prev.copy_from_slice(&f.v0);
         }
-        check_finite_numerical("the integrated reference", self.stepper.q())?;
-        f.q1.copy_from_slice(self.stepper.q());
+        f.q1.copy_from_slice(self.reference.state());
         if self.config.interpolation == Interpolation::Hermite {
             let r1 = reference(times.t_next);
-            self.resolver.preview(&f.q1, &r1, times.h_next, &mut f.v1)?;
+            self.reference
+                .resolver_mut()
+                .preview(&f.q1, &r1, times.h_next, &mut f.v1)?;
         } else {
             f.v1.copy_from_slice(&f.v0);
         }
@@ -579,18 +558,12 @@ impl ControlLoop {
                 }
             };
         }
-        check_finite_numerical("the reference acceleration", &f.acc)?;
-        Ok(())
-    }
-
-    fn rollback(&mut self) {
-        self.resolver.set_memory(self.backup.memory);
-        self.stepper.q_mut().copy_from_slice(&self.backup.q);
+        check_finite_numerical("the reference acceleration", &f.acc)
     }
 
     fn commit(&mut self) {
         std::mem::swap(&mut self.cur, &mut self.next);
-        self.primed = true;
+        self.reference.commit();
     }
 
     /// Number of `f64` of a saved memory: `10 n_dof + 40`.
@@ -609,8 +582,8 @@ impl ControlLoop {
         check_len("memory buffer", self.memory_len(), buf.len())?;
         let mut w = Writer { buf, pos: 0 };
         w.put(MEMORY_TAG);
-        w.put(f64::from(u8::from(self.primed)));
-        w.slice(self.stepper.q());
+        w.put(f64::from(u8::from(self.reference.is_primed())));
+        w.slice(self.reference.state());
         for v in self.cur.vectors() {
             w.slice(v);
         }
@@ -622,7 +595,7 @@ impl ControlLoop {
         w.slice(&info.reference.velocity);
         w.slice(&info.reference.acceleration);
         write_diagnostics(&mut w, &info.diagnostics);
-        write_resolver_memory(&mut w, &self.resolver.memory());
+        write_resolver_memory(&mut w, &self.resolver().memory());
         debug_assert_eq!(w.pos, w.buf.len());
         Ok(())
     }
@@ -638,15 +611,15 @@ impl ControlLoop {
         let parsed = parse_memory(buf, n)?;
         // Pass 2: apply.
         let mut r = Reader { buf, pos: 2 };
-        self.stepper.q_mut().copy_from_slice(r.take(n));
+        let q = r.take(n);
         for v in self.cur.vectors_mut() {
             v.copy_from_slice(r.take(n));
         }
-        self.primed = parsed.primed;
+        self.reference.restore(q, &self.cur.v0, parsed.primed);
         self.cur.h = parsed.h;
         self.cur.saturation = parsed.saturation;
         self.cur.info = parsed.info;
-        self.resolver.set_memory(parsed.memory);
+        self.resolver_mut().set_memory(parsed.memory);
         Ok(())
     }
 }

@@ -17,11 +17,13 @@ pub mod error;
 pub mod ffi;
 pub mod fmi;
 pub mod model;
+pub mod reference;
 
 pub use case_study::CaseStudy;
 pub use control_loop::{ControlLoop, ControlLoopConfig};
 pub use error::{Error, Result};
 pub use model::UrvmModel;
+pub use reference::ReferenceGenerator;
 pub mod jacobian;
 pub mod linalg;
 pub mod mobility;

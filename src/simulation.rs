@@ -113,6 +113,16 @@ impl Stepper {
         &self.qdot
     }
 
+    /// The state at the start of the last step.
+    pub(crate) fn q_start(&self) -> &[f64] {
+        &self.q_start
+    }
+
+    /// The rate at the start of the last step, mutably.
+    pub(crate) fn qdot_mut(&mut self) -> &mut [f64] {
+        &mut self.qdot
+    }
+
     fn time(&self) -> f64 {
         self.step_index as f64 * self.dt
     }

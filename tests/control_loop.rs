@@ -501,3 +501,76 @@ fn a_refused_c_control_loop_step_changes_nothing() {
         ok(urvm_model_free(model));
     }
 }
+
+/// `ReferenceGenerator` (explicit Euler) is `urvm_resolver_step`, bit for
+/// bit, with the reference reset now and then; so the C step can be a thin
+/// adapter over it. A step it refuses changes nothing.
+#[test]
+fn reference_generator_is_the_c_resolver_step() {
+    use std::ptr::null_mut;
+    use urvm::ffi::*;
+    use urvm::{Integrator, ReferenceGenerator};
+    let model = urvm::UrvmModel::default();
+    let q0 = model.paper_initial_state();
+    // SAFETY: zeroed structs given their struct_size; arrays valid for the
+    // lengths passed; the handles are freed once.
+    unsafe {
+        let mut mp: UrvmModelParams = std::mem::zeroed();
+        mp.struct_size = std::mem::size_of::<UrvmModelParams>() as u32;
+        assert_eq!(urvm_model_params_default(&mut mp), UrvmStatus::Ok);
+        let mut m = null_mut();
+        assert_eq!(urvm_model_create(&mp, &mut m), UrvmStatus::Ok);
+        for scheme in Scheme::ALL {
+            let mut rp: UrvmResolverParams = std::mem::zeroed();
+            rp.struct_size = std::mem::size_of::<UrvmResolverParams>() as u32;
+            assert_eq!(urvm_resolver_params_default(&mut rp, 3), UrvmStatus::Ok);
+            rp.scheme = scheme as u32;
+            let mut r = null_mut();
+            assert_eq!(urvm_resolver_create(m, &rp, &mut r), UrvmStatus::Ok);
+            let res = Resolver::new(model.clone(), ResolverParams::paper(&model, scheme)).unwrap();
+            let mut g = ReferenceGenerator::new(res, Integrator::Euler);
+            let (mut qdot, mut qd) = ([0.0; 6], [0.0; 6]);
+            for k in 0..3000 {
+                let cmd = TaskSample {
+                    position: [3.0 + 1e-3 * k as f64, 1.7 + 5e-4 * k as f64],
+                    velocity: [1.0, 0.5],
+                    acceleration: [0.0; 2],
+                };
+                let q: Vec<f64> = q0.iter().map(|x| x + 1e-5 * k as f64).collect();
+                let reset = k % 997 == 0;
+                let s = urvm_resolver_step(
+                    r,
+                    q.as_ptr(),
+                    6,
+                    cmd.position.as_ptr(),
+                    2,
+                    cmd.velocity.as_ptr(),
+                    2,
+                    DT,
+                    u32::from(reset),
+                    qdot.as_mut_ptr(),
+                    6,
+                    qd.as_mut_ptr(),
+                    6,
+                    null_mut(),
+                );
+                assert_eq!(s, UrvmStatus::Ok);
+                let info = g.step(&q, reset, 0.0, DT, |_| cmd).unwrap();
+                assert_eq!(bits(g.rate()), bits(&qdot), "{scheme} at {k}");
+                assert_eq!(bits(g.state()), bits(&qd), "{scheme} at {k}");
+                assert!(info.diagnostics.rho.is_finite());
+                // Refused: nothing changes.
+                let before = g.clone();
+                assert!(g.step(&q, true, 0.0, 0.0, |_| cmd).is_err());
+                let mut far = q.clone();
+                far[1] = 1e308;
+                assert!(g.step(&far, true, 0.0, DT, |_| cmd).is_err());
+                assert_eq!(bits(g.state()), bits(before.state()));
+                assert_eq!(bits(g.rate()), bits(before.rate()));
+                assert_eq!(g.resolver().memory(), before.resolver().memory());
+            }
+            assert_eq!(urvm_resolver_free(r), UrvmStatus::Ok);
+        }
+        assert_eq!(urvm_model_free(m), UrvmStatus::Ok);
+    }
+}
