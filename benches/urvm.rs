@@ -21,6 +21,8 @@ use urvm::{Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 
 #[path = "../tests/common/fmu_host.rs"]
 mod fmu_host;
+#[path = "../tests/common/random_urdf.rs"]
+mod random_urdf;
 use fmu_host::{Fmu, Setup};
 
 /// States and references along the case study for `model` (every `stride` steps).
@@ -325,9 +327,79 @@ fn fmi(c: &mut Criterion) {
     g.finish();
 }
 
+/// The spatial model (issue 13): forward kinematics, the geometric Jacobian
+/// and the mobility index with its gradient in one evaluation, for the
+/// reference BlueROV2 Heavy + Alpha 5 (10 DOF: 6 vehicle + 4 joints) and a
+/// random 7-joint arm, with 3-D (position) and 6-D (pose) tasks; cycling
+/// through 128 random configurations so that every evaluation is cold.
+fn spatial(c: &mut Criterion) {
+    use urvm::spatial::{
+        spatial_mobility_gradient, ArmSpec, SpatialKinematics, SpatialMobilityWorkspace,
+        SpatialModel, SpatialTask, VehiclePose,
+    };
+    let reference = SpatialModel::from_urdf_file(
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/robots/bluerov2_heavy_alpha5.urdf"
+        ),
+        &ArmSpec::new("tool"),
+    )
+    .expect("reference URDF");
+    let arm7 = random_urdf::random_arm(7, 2024);
+    let seven = SpatialModel::from_urdf_str(&arm7.xml, &ArmSpec::new(&arm7.tip)).expect("arm");
+    let mut g = c.benchmark_group("spatial");
+    for (name, model) in [
+        ("fk_jacobian_rho_grad/reference_3d", reference.clone()),
+        (
+            "fk_jacobian_rho_grad/reference_6d",
+            reference.with_task(SpatialTask::Pose),
+        ),
+        ("fk_jacobian_rho_grad/7_joints_3d", seven.clone()),
+        (
+            "fk_jacobian_rho_grad/7_joints_6d",
+            seven.with_task(SpatialTask::Pose),
+        ),
+    ] {
+        let mut rng = random_urdf::Rng::new(5);
+        let states: Vec<(VehiclePose, Vec<f64>)> = (0..128)
+            .map(|_| {
+                let q = rng.quaternion();
+                let pose = VehiclePose::new(
+                    nalgebra::Vector3::new(rng.uniform(-1.0, 1.0), 0.5, 2.0),
+                    nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                        q[0], q[1], q[2], q[3],
+                    )),
+                );
+                let joints = model
+                    .joints()
+                    .iter()
+                    .map(|j| {
+                        let (lo, hi) = (j.limits.lower.max(-3.0), j.limits.upper.min(3.0));
+                        rng.uniform(lo, hi)
+                    })
+                    .collect();
+                (pose, joints)
+            })
+            .collect();
+        let mut kin = SpatialKinematics::new(&model);
+        let mut ws = SpatialMobilityWorkspace::new(&kin);
+        let mut grad = vec![0.0; model.n_dof()];
+        let mut i = 0;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let (pose, q) = &states[i % states.len()];
+                i += 1;
+                kin.update(&model, black_box(pose), black_box(q));
+                black_box(spatial_mobility_gradient(&kin, &mut ws, &mut grad))
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = config();
-    targets = kinematics, schemes, scaling, case_study, dynamics, fmi
+    targets = kinematics, schemes, scaling, case_study, dynamics, fmi, spatial
 }
 criterion_main!(benches);

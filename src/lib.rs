@@ -23,6 +23,7 @@ pub mod linalg;
 pub mod mobility;
 pub mod resolver;
 pub mod simulation;
+pub mod spatial;
 pub mod trajectory;
 
 pub use resolver::{

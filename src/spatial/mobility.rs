@@ -1,0 +1,227 @@
+//! The mobility index of a spatial URVM in the arm-only form of Sec. 5 and its
+//! analytic gradient (Eqs. 17, 18 corrected, 24).
+//!
+//! # Index
+//! `rho = sqrt(det(J J^T))` with `J = J_m,p` (m x l) the arm columns of the task
+//! Jacobian (Sec. 5: the arm's singularities are those of `J_m,p`, whose units
+//! are homogeneous for a position task). It is the product of the singular
+//! values `sigma_1..sigma_k`, `k = min(m, l)`; when the arm has fewer joints
+//! than the task has rows (`l < m`, e.g. the 4-joint Alpha 5 and a 6-D pose
+//! task) `det(J J^T)` vanishes identically and we use the same product of
+//! singular values, `sqrt(det(J^T J))`, Yoshikawa's measure of the arm's
+//! column space. `rho` does not depend on the vehicle's pose: `J_m,p` in `{n}`
+//! is `blockdiag(R, R)` times its body-frame value.
+//!
+//! # Gradient
+//! `d rho/d q_i = rho * trace(dJ/dq_i J^+)` (the printed Eq. 18 has `J^T` for
+//! `J^+`, which is wrong unless `J J^T = I`), from
+//! `d det(A) = det(A) tr(A^-1 dA)`; the same formula holds in the `l < m` form.
+//! We evaluate it as `d rho/d q_i = <D, dJ/dq_i>` (Frobenius), with the
+//! sensitivity `D = d rho/dJ = rho J^+T = sum_k (prod_{j != k} sigma_j) v_k u_k^T`
+//! from the thin SVD `J = sum_k sigma_k v_k u_k^T`. The SVD is one-sided Jacobi
+//! (Hestenes) on the `k` rows (or columns) of `J`, which keeps the small
+//! singular values to high relative accuracy, so `rho` and `D` stay accurate
+//! close to a singularity; `prod_{j != k}` is formed without division. At an
+//! exact rank drop the terms of vanishing singular values are omitted (for a
+//! redundant arm, `l > m`, `rho` is not differentiable there). `dJ/dq_i` is
+//! not formed: its columns come from [`SpatialKinematics`] one at a time, so
+//! the gradient costs `O(m l^2)`. The vehicle components of the gradient are
+//! zero. Nothing allocates after [`SpatialMobilityWorkspace::new`].
+
+use crate::spatial::kinematics::SpatialKinematics;
+
+/// The mobility index and the extreme singular values of `J_m,p`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SpatialMobility {
+    /// `rho` (Eq. 17 on `J_m,p`), units m^k for a position task.
+    pub rho: f64,
+    /// Smallest singular value of `J_m,p`.
+    pub sigma_min: f64,
+    /// Largest singular value of `J_m,p`.
+    pub sigma_max: f64,
+    /// Number of singular values `k = min(m, l)`.
+    pub k: usize,
+}
+
+impl SpatialMobility {
+    /// The normalised index `rho / sigma_max^k` (Sec. 3.2), in `[0, 1]`.
+    pub fn normalized(&self) -> f64 {
+        if self.sigma_max > 0.0 {
+            self.rho / self.sigma_max.powi(self.k as i32)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Scratch space of the spatial mobility index; sized for one model.
+#[derive(Debug, Clone)]
+pub struct SpatialMobilityWorkspace {
+    m: usize,
+    l: usize,
+    k: usize,
+    /// `k` vectors of length `max(m, l)`: the rows (m <= l) or columns of `J`,
+    /// orthogonalised in place.
+    w: Vec<f64>,
+    /// The accumulated rotation `Q` (k x k, column-major).
+    q: Vec<f64>,
+    sigma: Vec<f64>,
+    /// `D = d rho / dJ` (m x l, column-major).
+    d: Vec<f64>,
+}
+
+impl SpatialMobilityWorkspace {
+    /// A workspace for `kin`'s model.
+    pub fn new(kin: &SpatialKinematics) -> Self {
+        let (m, l) = (kin.task_rows(), kin.n_joints());
+        let k = m.min(l);
+        SpatialMobilityWorkspace {
+            m,
+            l,
+            k,
+            w: vec![0.0; k * m.max(l)],
+            q: vec![0.0; k * k],
+            sigma: vec![0.0; k],
+            d: vec![0.0; m * l],
+        }
+    }
+
+    /// `D = d rho / dJ_m,p` (m x l, column-major) of the last gradient
+    /// evaluation.
+    pub fn sensitivity(&self) -> &[f64] {
+        &self.d
+    }
+}
+
+/// Orthogonalise the `k` vectors of length `len` in `w` by plane rotations,
+/// accumulating them into `q` (one-sided Jacobi).
+fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) {
+    q.fill(0.0);
+    for i in 0..k {
+        q[i * k + i] = 1.0;
+    }
+    for _sweep in 0..80 {
+        let mut rotated = false;
+        for a in 0..k {
+            for b in (a + 1)..k {
+                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                for t in 0..len {
+                    let (x, y) = (w[a * len + t], w[b * len + t]);
+                    alpha += x * x;
+                    beta += y * y;
+                    gamma += x * y;
+                }
+                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for (vecs, n) in [(&mut *w, len), (&mut *q, k)] {
+                    for t in 0..n {
+                        let (x, y) = (vecs[a * n + t], vecs[b * n + t]);
+                        vecs[a * n + t] = c * x - s * y;
+                        vecs[b * n + t] = s * x + c * y;
+                    }
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+}
+
+fn index(kin: &SpatialKinematics, ws: &mut SpatialMobilityWorkspace) -> SpatialMobility {
+    let (m, l, k) = (ws.m, ws.l, ws.k);
+    let j = kin.arm_jacobian();
+    let len = m.max(l);
+    // Rows of J (m <= l) or its columns, as the k vectors.
+    for a in 0..k {
+        for t in 0..len {
+            ws.w[a * len + t] = if m <= l { j[(a, t)] } else { j[(t, a)] };
+        }
+    }
+    hestenes(&mut ws.w, &mut ws.q, k, len);
+    let (mut rho, mut smin, mut smax) = (1.0, f64::INFINITY, 0.0f64);
+    for a in 0..k {
+        let s = ws.w[a * len..(a + 1) * len]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt();
+        ws.sigma[a] = s;
+        rho *= s;
+        smin = smin.min(s);
+        smax = smax.max(s);
+    }
+    if k == 0 {
+        smin = 0.0;
+    }
+    SpatialMobility {
+        rho,
+        sigma_min: smin,
+        sigma_max: smax,
+        k,
+    }
+}
+
+/// The mobility index at the configuration held by `kin`. Does not allocate.
+pub fn spatial_mobility_index(
+    kin: &SpatialKinematics,
+    ws: &mut SpatialMobilityWorkspace,
+) -> SpatialMobility {
+    index(kin, ws)
+}
+
+/// The mobility index and its gradient with respect to the system coordinates
+/// (length `n = u + l`; the `u` vehicle entries are 0), module docs. Does not
+/// allocate.
+pub fn spatial_mobility_gradient(
+    kin: &SpatialKinematics,
+    ws: &mut SpatialMobilityWorkspace,
+    grad: &mut [f64],
+) -> SpatialMobility {
+    debug_assert_eq!(grad.len(), kin.n_dof());
+    let mob = index(kin, ws);
+    let (m, l, k) = (ws.m, ws.l, ws.k);
+    let len = m.max(l);
+    // D = sum_a pi_a v_a u_a^T, pi_a = prod_{b != a} sigma_b.
+    ws.d.fill(0.0);
+    for a in 0..k {
+        let s = ws.sigma[a];
+        if s == 0.0 {
+            continue;
+        }
+        let pi: f64 = (0..k).filter(|&b| b != a).map(|b| ws.sigma[b]).product();
+        let wa = &ws.w[a * len..(a + 1) * len];
+        let qa = &ws.q[a * k..(a + 1) * k];
+        for c in 0..l {
+            for r in 0..m {
+                // m <= l: v_a = Q e_a (length m), u_a = w_a / s (length l);
+                // m > l: v_a = w_a / s (length m), u_a = Q e_a (length l).
+                let (v, u) = if m <= l {
+                    (qa[r], wa[c] / s)
+                } else {
+                    (wa[r] / s, qa[c])
+                };
+                ws.d[c * m + r] += pi * v * u;
+            }
+        }
+    }
+    let u0 = kin.n_vehicle();
+    grad[..u0].fill(0.0);
+    for (i, g) in grad[u0..].iter_mut().enumerate() {
+        let mut acc = 0.0;
+        for c in 0..l {
+            let dcol = kin.column_dq(u0 + c, i);
+            for r in 0..m {
+                acc += ws.d[c * m + r] * dcol[r];
+            }
+        }
+        *g = acc;
+    }
+    mob
+}
