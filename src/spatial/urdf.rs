@@ -562,7 +562,8 @@ fn joint_limits(j: &urdf_rs::Joint, e: &Named<'_>) -> Result<JointLimits> {
             effort: or_inf(l.effort),
         });
     }
-    if !(l.lower < l.upper) {
+    // (NaN is refused before: `check_numbers`.)
+    if l.lower >= l.upper {
         return Err(refuse(
             e,
             format!(
@@ -571,7 +572,7 @@ fn joint_limits(j: &urdf_rs::Joint, e: &Named<'_>) -> Result<JointLimits> {
             ),
         ));
     }
-    if !(l.velocity > 0.0) {
+    if l.velocity <= 0.0 {
         return Err(refuse(
             e,
             format!("velocity limit {} must be > 0", l.velocity),
