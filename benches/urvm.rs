@@ -349,16 +349,10 @@ fn spatial(c: &mut Criterion) {
     let seven = SpatialModel::from_urdf_str(&arm7.xml, &ArmSpec::new(&arm7.tip)).expect("arm");
     let mut g = c.benchmark_group("spatial");
     for (name, model) in [
-        ("fk_jacobian_rho_grad/reference_3d", reference.clone()),
-        (
-            "fk_jacobian_rho_grad/reference_6d",
-            reference.with_task(SpatialTask::Pose),
-        ),
-        ("fk_jacobian_rho_grad/7_joints_3d", seven.clone()),
-        (
-            "fk_jacobian_rho_grad/7_joints_6d",
-            seven.with_task(SpatialTask::Pose),
-        ),
+        ("reference_3d", reference.clone()),
+        ("reference_6d", reference.with_task(SpatialTask::Pose)),
+        ("7_joints_3d", seven.clone()),
+        ("7_joints_6d", seven.with_task(SpatialTask::Pose)),
     ] {
         let mut rng = random_urdf::Rng::new(5);
         let states: Vec<(VehiclePose, Vec<f64>)> = (0..128)
@@ -385,7 +379,15 @@ fn spatial(c: &mut Criterion) {
         let mut ws = SpatialMobilityWorkspace::new(&kin);
         let mut grad = vec![0.0; model.n_dof()];
         let mut i = 0;
-        g.bench_function(name, |b| {
+        g.bench_function(format!("fk_jacobian/{name}"), |b| {
+            b.iter(|| {
+                let (pose, q) = &states[i % states.len()];
+                i += 1;
+                kin.update(&model, black_box(pose), black_box(q));
+                black_box(kin.jacobian()[(0, 0)])
+            })
+        });
+        g.bench_function(format!("fk_jacobian_rho_grad/{name}"), |b| {
             b.iter(|| {
                 let (pose, q) = &states[i % states.len()];
                 i += 1;

@@ -262,6 +262,23 @@ fn mobility_gradient_matches_finite_differences() {
                 );
                 worst = worst.max(err);
             }
+            // The O(l) prefix/suffix form equals <D, dJ_m,p/dq_j> formed in full.
+            let mut da = Matrix6xX::zeros(m.n_joints());
+            let d = ws.sensitivity();
+            for i in 0..m.n_joints() {
+                k.arm_jacobian_dq(i, &mut da);
+                let mut full = 0.0;
+                for c in 0..m.n_joints() {
+                    for r in 0..m.task_rows() {
+                        full += d[c * m.task_rows() + r] * da[(r, c)];
+                    }
+                }
+                let gi = g[m.n_vehicle() + i];
+                assert!(
+                    (gi - full).abs() <= 1e-12 * scale,
+                    "{name} {task:?} {i}: {gi} vs {full}"
+                );
+            }
             // rho does not depend on the vehicle's attitude or position.
             for a in 0..3 {
                 let e = Vector3::ith(a, 0.3);

@@ -221,6 +221,21 @@ impl SpatialKinematics {
         self.jac.view((0, self.u), (self.m, self.l))
     }
 
+    /// Column `c` of `J` as its linear and angular parts.
+    #[inline]
+    pub(crate) fn column_parts(&self, c: usize) -> (Vector3<f64>, Vector3<f64>) {
+        (
+            self.jac.fixed_view::<3, 1>(0, c).into_owned(),
+            self.jac.fixed_view::<3, 1>(3, c).into_owned(),
+        )
+    }
+
+    /// Axis of column `c` in `{n}` and whether the column is rotational.
+    #[inline]
+    pub(crate) fn column_axis(&self, c: usize) -> (Vector3<f64>, bool) {
+        (self.axis[c], self.rotational[c])
+    }
+
     /// Column `c` of `dJ/dq_j` (module docs).
     #[inline]
     pub(crate) fn column_dq(&self, c: usize, j: usize) -> Vector6<f64> {

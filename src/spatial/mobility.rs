@@ -23,10 +23,22 @@
 //! singular values to high relative accuracy, so `rho` and `D` stay accurate
 //! close to a singularity; `prod_{j != k}` is formed without division. At an
 //! exact rank drop the terms of vanishing singular values are omitted (for a
-//! redundant arm, `l > m`, `rho` is not differentiable there). `dJ/dq_i` is
-//! not formed: its columns come from [`SpatialKinematics`] one at a time, so
-//! the gradient costs `O(m l^2)`. The vehicle components of the gradient are
-//! zero. Nothing allocates after [`SpatialMobilityWorkspace::new`].
+//! redundant arm, `l > m`, `rho` is not differentiable there).
+//!
+//! `dJ/dq_j` is never formed. With the column rules of
+//! [`crate::spatial::kinematics`] (`c` after `j`: `[z_j x Jv_c; z_j x Jw_c]`
+//! for a revolute joint `j`; `c` at or before `j`: `[a_c x Jv_j; 0]` for a
+//! rotational column `c`) and `x . (y x z) = y . (z x x)`,
+//!
+//! `d rho/d q_j = [j revolute] z_j . sum_{c > j} A_c + Jv_j . sum_{c <= j} B_c`,
+//! `A_c = Jv_c x D_c^v + Jw_c x D_c^w`, `B_c = [c rotational] D_c^v x a_c`,
+//!
+//! with `D_c^v`, `D_c^w` the linear and angular rows of column `c` of `D`:
+//! prefix and suffix sums give the whole gradient in `O(l)` after `D`
+//! (`O(k^2 max(m, l))`). The vehicle components of the gradient are zero.
+//! Nothing allocates after [`SpatialMobilityWorkspace::new`].
+
+use nalgebra::Vector3;
 
 use crate::spatial::kinematics::SpatialKinematics;
 
@@ -100,17 +112,22 @@ fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) {
     for i in 0..k {
         q[i * k + i] = 1.0;
     }
+    // Squared norms, updated by each rotation (`alpha - t gamma`,
+    // `beta + t gamma`) instead of recomputed.
+    let mut norm2 = [0.0f64; 6];
+    for (a, n2) in norm2.iter_mut().enumerate().take(k) {
+        *n2 = w[a * len..(a + 1) * len].iter().map(|x| x * x).sum();
+    }
     for _sweep in 0..80 {
         let mut rotated = false;
         for a in 0..k {
             for b in (a + 1)..k {
-                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
-                for t in 0..len {
-                    let (x, y) = (w[a * len + t], w[b * len + t]);
-                    alpha += x * x;
-                    beta += y * y;
-                    gamma += x * y;
-                }
+                let (alpha, beta) = (norm2[a], norm2[b]);
+                let gamma: f64 = w[a * len..(a + 1) * len]
+                    .iter()
+                    .zip(&w[b * len..(b + 1) * len])
+                    .map(|(x, y)| x * y)
+                    .sum();
                 if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
                     continue;
                 }
@@ -119,6 +136,8 @@ fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) {
                 let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = c * t;
+                norm2[a] = alpha - t * gamma;
+                norm2[b] = beta + t * gamma;
                 for (vecs, n) in [(&mut *w, len), (&mut *q, k)] {
                     for t in 0..n {
                         let (x, y) = (vecs[a * n + t], vecs[b * n + t]);
@@ -198,30 +217,52 @@ pub fn spatial_mobility_gradient(
         let pi: f64 = (0..k).filter(|&b| b != a).map(|b| ws.sigma[b]).product();
         let wa = &ws.w[a * len..(a + 1) * len];
         let qa = &ws.q[a * k..(a + 1) * k];
-        for c in 0..l {
-            for r in 0..m {
-                // m <= l: v_a = Q e_a (length m), u_a = w_a / s (length l);
-                // m > l: v_a = w_a / s (length m), u_a = Q e_a (length l).
-                let (v, u) = if m <= l {
-                    (qa[r], wa[c] / s)
-                } else {
-                    (wa[r] / s, qa[c])
-                };
-                ws.d[c * m + r] += pi * v * u;
+        let scale = pi / s;
+        // m <= l: v_a = Q e_a (length m), u_a = w_a / s (length l);
+        // m > l: v_a = w_a / s (length m), u_a = Q e_a (length l).
+        let (v, u, sv, su) = if m <= l {
+            (qa, wa, 1.0, scale)
+        } else {
+            (wa, qa, scale, 1.0)
+        };
+        for (c, dc) in ws.d.chunks_exact_mut(m).enumerate() {
+            let uc = u[c] * su;
+            for (dr, vr) in dc.iter_mut().zip(v) {
+                *dr += vr * sv * uc;
             }
         }
     }
+    // The gradient from prefix and suffix sums (module docs).
     let u0 = kin.n_vehicle();
     grad[..u0].fill(0.0);
-    for (i, g) in grad[u0..].iter_mut().enumerate() {
-        let mut acc = 0.0;
-        for c in 0..l {
-            let dcol = kin.column_dq(u0 + c, i);
-            for r in 0..m {
-                acc += ws.d[c * m + r] * dcol[r];
-            }
+    let arm = &mut grad[u0..];
+    let dcol = |c: usize| {
+        let d = &ws.d[c * m..(c + 1) * m];
+        let dv = Vector3::new(d[0], d[1], d[2]);
+        let dw = if m == 6 {
+            Vector3::new(d[3], d[4], d[5])
+        } else {
+            Vector3::zeros()
+        };
+        (dv, dw)
+    };
+    // Suffix: arm[j] = z_j . sum_{c > j} A_c for revolute j.
+    let mut suffix = Vector3::zeros();
+    for j in (0..l).rev() {
+        let (z, rot) = kin.column_axis(u0 + j);
+        arm[j] = if rot { z.dot(&suffix) } else { 0.0 };
+        let (jv, jw) = kin.column_parts(u0 + j);
+        let (dv, dw) = dcol(j);
+        suffix += jv.cross(&dv) + jw.cross(&dw);
+    }
+    // Prefix: arm[j] += Jv_j . sum_{c <= j} B_c.
+    let mut prefix = Vector3::zeros();
+    for (j, g) in arm.iter_mut().enumerate() {
+        let (a, rot) = kin.column_axis(u0 + j);
+        if rot {
+            prefix += dcol(j).0.cross(&a);
         }
-        *g = acc;
+        *g += kin.column_parts(u0 + j).0.dot(&prefix);
     }
     mob
 }
