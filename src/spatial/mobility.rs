@@ -106,8 +106,12 @@ impl SpatialMobilityWorkspace {
 }
 
 /// Orthogonalise the `k` vectors of length `len` in `w` by plane rotations,
-/// accumulating them into `q` (one-sided Jacobi).
-fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) {
+/// accumulating them into `q` (one-sided Jacobi); returns the number of
+/// sweeps. A pair counts as orthogonal when `|w_a . w_b| <= len eps |w_a| |w_b|`,
+/// the rounding level of the dot product itself (a tighter test can cycle
+/// without end on rounding noise).
+fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) -> usize {
+    let tol = len as f64 * f64::EPSILON;
     q.fill(0.0);
     for i in 0..k {
         q[i * k + i] = 1.0;
@@ -118,7 +122,7 @@ fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) {
     for (a, n2) in norm2.iter_mut().enumerate().take(k) {
         *n2 = w[a * len..(a + 1) * len].iter().map(|x| x * x).sum();
     }
-    for _sweep in 0..80 {
+    for sweep in 0..MAX_SWEEPS {
         let mut rotated = false;
         for a in 0..k {
             for b in (a + 1)..k {
@@ -128,7 +132,7 @@ fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) {
                     .zip(&w[b * len..(b + 1) * len])
                     .map(|(x, y)| x * y)
                     .sum();
-                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
+                if gamma == 0.0 || gamma.abs() <= tol * (alpha * beta).sqrt() {
                     continue;
                 }
                 rotated = true;
@@ -148,10 +152,14 @@ fn hestenes(w: &mut [f64], q: &mut [f64], k: usize, len: usize) {
             }
         }
         if !rotated {
-            break;
+            return sweep + 1;
         }
     }
+    MAX_SWEEPS
 }
+
+/// Sweeps after which [`hestenes`] gives up (never reached in the tests).
+const MAX_SWEEPS: usize = 60;
 
 fn index(kin: &SpatialKinematics, ws: &mut SpatialMobilityWorkspace) -> SpatialMobility {
     let (m, l, k) = (ws.m, ws.l, ws.k);
@@ -163,7 +171,7 @@ fn index(kin: &SpatialKinematics, ws: &mut SpatialMobilityWorkspace) -> SpatialM
             ws.w[a * len + t] = if m <= l { j[(a, t)] } else { j[(t, a)] };
         }
     }
-    hestenes(&mut ws.w, &mut ws.q, k, len);
+    let _sweeps = hestenes(&mut ws.w, &mut ws.q, k, len);
     let (mut rho, mut smin, mut smax) = (1.0, f64::INFINITY, 0.0f64);
     for a in 0..k {
         let s = ws.w[a * len..(a + 1) * len]
@@ -265,4 +273,44 @@ pub fn spatial_mobility_gradient(
         *g += kin.column_parts(u0 + j).0.dot(&prefix);
     }
     mob
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hestenes_converges_in_a_few_sweeps_and_orthogonalises() {
+        let mut seed = 1u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for k in 1..=6 {
+            for len in k..=13 {
+                let a: Vec<f64> = (0..k * len).map(|_| next()).collect();
+                let mut w = a.clone();
+                let mut q = vec![0.0; k * k];
+                let sweeps = hestenes(&mut w, &mut q, k, len);
+                assert!(sweeps <= 10, "k={k} len={len}: {sweeps} sweeps");
+                for x in 0..k {
+                    for y in (x + 1)..k {
+                        let d: f64 = (0..len).map(|t| w[x * len + t] * w[y * len + t]).sum();
+                        let nx: f64 = (0..len).map(|t| w[x * len + t].powi(2)).sum();
+                        let ny: f64 = (0..len).map(|t| w[y * len + t].powi(2)).sum();
+                        assert!(d.abs() <= 1e-14 * (nx * ny).sqrt());
+                    }
+                }
+                // A = Q W (the rows of A are the vectors).
+                for x in 0..k {
+                    for t in 0..len {
+                        let r: f64 = (0..k).map(|b| q[b * k + x] * w[b * len + t]).sum();
+                        assert!((r - a[x * len + t]).abs() < 1e-14);
+                    }
+                }
+            }
+        }
+    }
 }
