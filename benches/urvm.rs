@@ -19,10 +19,11 @@ use urvm::mobility::{mobility_gradient, mobility_index, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
 use urvm::{Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 
+#[path = "../tests/common/mod.rs"]
+mod common;
 #[path = "../tests/common/fmu_host.rs"]
 mod fmu_host;
-#[path = "../tests/common/random_urdf.rs"]
-mod random_urdf;
+use common::random_urdf::{self, RandomRotations};
 use fmu_host::{Fmu, Setup};
 
 /// States and references along the case study for `model` (every `stride` steps).

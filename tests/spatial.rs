@@ -5,9 +5,6 @@
 //! quaternion kinematic map against integrated motion, the planar case study
 //! as a URDF against the planar model, and no allocation per evaluation.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::{DMatrix, Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3};
 use urvm::spatial::{
     orientation_error, spatial_mobility_gradient, spatial_mobility_index, ArmSpec,
@@ -15,42 +12,11 @@ use urvm::spatial::{
     VehiclePose,
 };
 
-#[path = "common/random_urdf.rs"]
-mod random_urdf;
-use random_urdf::{random_arm, temp_urdf, RandomArm, Rng};
-
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count_one() {
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        System.realloc(ptr, layout, new_size)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.with(Cell::get);
-    f();
-    ALLOCS.with(Cell::get) - before
-}
+mod common;
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use common::random_urdf::{random_arm, temp_urdf, RandomArm, RandomRotations, Rng};
+use counting_alloc::allocations;
 
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),

@@ -6,8 +6,8 @@ use nalgebra::Vector3;
 use urvm::spatial::{ArmSpec, JointKind, SpatialModel};
 use urvm::Error;
 
-#[path = "common/random_urdf.rs"]
-mod random_urdf;
+mod common;
+use common::random_urdf;
 
 const REFERENCE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),

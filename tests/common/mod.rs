@@ -5,6 +5,8 @@
 
 use std::sync::OnceLock;
 
+pub mod random_urdf;
+
 use urvm::cli::CaseStudy;
 use urvm::dynamics::{DynamicsParams, LinkParams, UrvmDynamics};
 use urvm::jacobian::Kinematics;

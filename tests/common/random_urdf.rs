@@ -3,34 +3,20 @@
 //! axes, fixed joints in the chain, an off-path gripper with a `mimic` finger
 //! and a camera on the vehicle, random inertials everywhere.
 
-#![allow(dead_code)]
-
 use std::fmt::Write;
 
-/// SplitMix64 (Steele, Lea & Flood 2014): small, seeded, good enough here.
-pub struct Rng(u64);
+pub use super::Rng;
 
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Rng(seed)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[lo, hi)`.
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-
+/// Random directions and attitudes from the tests' [`Rng`].
+pub trait RandomRotations {
     /// A random direction (unit vector).
-    pub fn unit3(&mut self) -> [f64; 3] {
+    fn unit3(&mut self) -> [f64; 3];
+    /// A random unit quaternion `[w, x, y, z]`.
+    fn quaternion(&mut self) -> [f64; 4];
+}
+
+impl RandomRotations for Rng {
+    fn unit3(&mut self) -> [f64; 3] {
         loop {
             let v = [
                 self.uniform(-1.0, 1.0),
@@ -44,8 +30,7 @@ impl Rng {
         }
     }
 
-    /// A random unit quaternion `[w, x, y, z]`.
-    pub fn quaternion(&mut self) -> [f64; 4] {
+    fn quaternion(&mut self) -> [f64; 4] {
         loop {
             let v = [
                 self.uniform(-1.0, 1.0),
