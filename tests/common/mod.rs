@@ -5,6 +5,8 @@
 
 use std::sync::OnceLock;
 
+pub mod random_urdf;
+
 use urvm::dynamics::{DynamicsParams, LinkParams, UrvmDynamics};
 use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_index, MobilityWorkspace};
