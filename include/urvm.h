@@ -21,6 +21,12 @@
 #define URVM_VERSION_STRING URVM_STRINGIFY_(URVM_VERSION_MAJOR) "." URVM_STRINGIFY_(URVM_VERSION_MINOR) "." URVM_STRINGIFY_(URVM_VERSION_PATCH)
 #define URVM_STRINGIFY_(x) URVM_STRINGIFY2_(x)
 #define URVM_STRINGIFY2_(x) #x
+/**
+ * Every UrvmStatus value in value order, as an initializer list (C and C++):
+ * `static const UrvmStatus all[] = UrvmStatus_ALL;`. Checked against the
+ * library's list by tests/header.rs.
+ */
+#define UrvmStatus_ALL { URVM_STATUS_OK, URVM_STATUS_NULL_POINTER, URVM_STATUS_INVALID_HANDLE, URVM_STATUS_HANDLE_FAILED, URVM_STATUS_INVALID_PARAMETER, URVM_STATUS_NON_FINITE, URVM_STATUS_DIMENSION_MISMATCH, URVM_STATUS_UNKNOWN_NAME, URVM_STATUS_NUMERICAL, URVM_STATUS_VERSION_MISMATCH, URVM_STATUS_INTERNAL }
 
 
 /**
@@ -37,6 +43,28 @@
  * Patch version of the library.
  */
 #define URVM_VERSION_PATCH 0
+
+/**
+ * Smallest time step `dt` (s) any step function accepts.
+ */
+#define URVM_DT_MIN 1e-9
+
+/**
+ * Largest time step `dt` (s) any step function accepts.
+ */
+#define URVM_DT_MAX 1e3
+
+/**
+ * Largest number of steps of one `urvm_simulation_run` or
+ * `urvm_closed_loop_run` (from time 0 to `t_end`).
+ */
+#define URVM_MAX_RUN_STEPS 100000000
+
+/**
+ * Largest `record_horizon / dt` of a simulation (steps recorded without
+ * allocating).
+ */
+#define URVM_MAX_RECORD_STEPS 10000000
 
 /**
  * Largest number of arm links of a model.
@@ -94,7 +122,10 @@ enum UrvmStatus
    */
   URVM_STATUS_INVALID_PARAMETER = 4,
   /**
-   * An input contains NaN or an infinity.
+   * An **input** contains NaN or an infinity: an array argument, a scalar
+   * argument such as `dt` or `t`, or a field of a parameter struct. Finite
+   * but meaningless inputs (a `dt` outside `[URVM_DT_MIN, URVM_DT_MAX]`)
+   * are `URVM_STATUS_INVALID_PARAMETER`.
    */
   URVM_STATUS_NON_FINITE = 5,
   /**
@@ -106,7 +137,11 @@ enum UrvmStatus
    */
   URVM_STATUS_UNKNOWN_NAME = 7,
   /**
-   * A computation failed (for example a non-finite joint-rate solution).
+   * Every input was finite but a **computed** value is not, or a
+   * computation failed: an angle sum that overflows at a huge finite `q`, a
+   * joint-rate solution, a force or a state that overflows. No function
+   * returns `URVM_STATUS_OK` with a non-finite output; on this status
+   * nothing is written and the handle's state is as before the call.
    */
   URVM_STATUS_NUMERICAL = 8,
   /**
@@ -535,7 +570,13 @@ typedef struct UrvmDynamicsParams {
    */
   uint32_t n_links;
   /**
-   * Water density (kg/m^3), >= 0.
+   * Water density (kg/m^3), >= 0. It scales the terms given as
+   * coefficients: the links' normal added mass (`added_mass_coefficient`),
+   * cross-flow drag (`drag_coefficient`) and skin friction, and the buoyancy
+   * of vehicle and links. It does not scale the terms given as absolute
+   * values (the vehicle's `added_mass`, `linear_drag`, `quadratic_drag`, the
+   * links' `axial_added_mass` and `linear_drag`): `fluid_density = 0` alone
+   * is not the rigid-body model; `urvm_dynamics_params_rigid_body` is.
    */
   double fluid_density;
   /**
@@ -661,7 +702,7 @@ typedef struct UrvmDiagnostics {
   /**
    * Smallest singular value of the normalised restricted secondary task, in
    * [0, 1] (0: complete task conflict); `task-priority` and
-   * `dexterous-strict` only, NaN otherwise.
+   * `dexterous-strict` only, -1 (not applicable) for the other schemes.
    */
   double conflict;
   /**
@@ -959,11 +1000,6 @@ typedef struct UrvmSummary {
   double gamma_k_variation;
 } UrvmSummary;
 
-/**
- * Every status, in value order.
- */
-#define UrvmStatus_ALL { UrvmStatus_Ok, UrvmStatus_NullPointer, UrvmStatus_InvalidHandle, UrvmStatus_HandleFailed, UrvmStatus_InvalidParameter, UrvmStatus_NonFinite, UrvmStatus_DimensionMismatch, UrvmStatus_UnknownName, UrvmStatus_Numerical, UrvmStatus_VersionMismatch, UrvmStatus_Internal, }
-
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -1248,10 +1284,28 @@ UrvmStatus urvm_control_loop_step(struct UrvmControlLoop *control_loop,
  * default vehicle, one heavy-duty link per link, default limits).
  *
  * # Safety
- * `params` NULL or with its `struct_size` set; `model` NULL or a model handle.
+ * `params` must be NULL (refused) or point to a `UrvmDynamicsParams` with its
+ * `struct_size` set; `model` must be a live model handle (NULL is refused
+ * with `URVM_STATUS_NULL_POINTER`: the defaults depend on the geometry).
  */
 UrvmStatus urvm_dynamics_params_default(struct UrvmDynamicsParams *params,
                                         const struct UrvmModel *model);
+
+/**
+ * Turn `params` (in place) into the rigid-body model of the same URVM: every
+ * fluid term off, i.e. `fluid_density = 0` **and** the terms that are given
+ * as absolute values rather than as coefficients of the density set to 0 (the
+ * vehicle's `added_mass`, `linear_drag`, `quadratic_drag`, each link's
+ * `axial_added_mass` and `linear_drag`). Masses, inertias, geometry, gravity
+ * and limits are kept. With it `M(q)` is the rigid-body inertia alone, `D = 0`
+ * and `G` is the weight alone. This is the one documented way to get the
+ * rigid-body model (`DynamicsParams::rigid_body` in Rust).
+ *
+ * # Safety
+ * `params` must be NULL (refused) or point to a `UrvmDynamicsParams` with its
+ * `struct_size` set, valid for reading and writing that many bytes.
+ */
+UrvmStatus urvm_dynamics_params_rigid_body(struct UrvmDynamicsParams *params);
 
 /**
  * Create the dynamics of `model` with `params`; `*dynamics_out` receives the
@@ -1627,20 +1681,26 @@ UrvmStatus urvm_resolver_n_dof(const struct UrvmResolver *resolver,
  *
  * Inputs: the measured state `q` (`q_len = n_dof`), the pilot command, i.e.
  * the desired end-effector position `position` (m, world, `position_len = 2`)
- * and velocity `velocity` (m/s, `velocity_len = 2`), the step `dt` (s, > 0)
- * and `flags` (0 or `URVM_STEP_RESET_REFERENCE`).
+ * and velocity `velocity` (m/s, `velocity_len = 2`), the step `dt` (s, in
+ * `[URVM_DT_MIN, URVM_DT_MAX]`) and `flags` (0 or
+ * `URVM_STEP_RESET_REFERENCE`).
  *
  * The resolver runs the kinematic loop of Fig. 3 on its own joint reference
  * `q_d`: on the first step after create/reset, or with
- * `URVM_STEP_RESET_REFERENCE`, `q_d` is set to the measured `q` (otherwise the
- * measurement is only checked). At `q_d(t_k)` it computes the joint-rate
- * reference `qdot_d(t_k)` (Eqs. 16, 19, ... for the scheme), written to `qdot`
- * (`qdot_len = n_dof`), then integrates `q_d(t_k+1) = q_d(t_k) + dt qdot_d`
- * (explicit Euler), written to `qd` (`qd_len = n_dof`). `diagnostics` (may be
- * NULL) receives what the step saw at `q_d(t_k)`.
+ * `URVM_STEP_RESET_REFERENCE`, `q_d(t_k)` is set to the measured `q`
+ * (otherwise the measurement is only checked). At `q_d(t_k)` it computes the
+ * joint-rate reference `qdot_d(t_k)` (Eqs. 16, 19, ... for the scheme),
+ * written to `qdot` (`qdot_len = n_dof`), then integrates
+ * `q_d(t_k+1) = q_d(t_k) + dt qdot_d(t_k)` (explicit Euler), written to
+ * `q_ref_next` (`q_ref_next_len = n_dof`): this call returns the **next**
+ * reference `q_d(t_k+1)`, where `urvm_control_loop_step` returns the current
+ * one `q_d(t_k)` (the one its `tau` tracks) in its `q_ref`. `diagnostics`
+ * (may be NULL) receives what the step saw at `q_d(t_k)`.
  *
- * If an argument is refused, nothing is written and the reference is
- * unchanged. The same array may be passed as `q` and `qd` (in place).
+ * Transactional: if an argument is refused, or a computed value is not
+ * finite (`URVM_STATUS_NUMERICAL`), nothing is written and the resolver is
+ * exactly as before the call (its reference, its previous `rho` and station
+ * reference). The same array may be passed as `q` and `q_ref_next` (in place).
  *
  * # Safety
  * `resolver` NULL or a resolver handle used by no other thread; arrays NULL or
@@ -1657,8 +1717,8 @@ UrvmStatus urvm_resolver_step(struct UrvmResolver *resolver,
                               uint32_t flags,
                               double *qdot,
                               size_t qdot_len,
-                              double *qd,
-                              size_t qd_len,
+                              double *q_ref_next,
+                              size_t q_ref_next_len,
                               struct UrvmDiagnostics *diagnostics);
 
 /**

@@ -129,13 +129,13 @@ impl ComputedTorque {
             if !(c.is_finite() && c > 0.0) {
                 return Err(Error::invalid(
                     "K_c",
-                    format!("gains must be finite and > 0, got {c}"),
+                    format!("gains must be finite and > 0, got {}", crate::error::Num(c)),
                 ));
             }
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::invalid(
                     "K_v",
-                    format!("gains must be finite and > 0, got {v}"),
+                    format!("gains must be finite and > 0, got {}", crate::error::Num(v)),
                 ));
             }
         }

@@ -99,3 +99,47 @@ pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Resu
         })
     }
 }
+
+/// A number in an error message, in a short round-trip form: `{:e}` when it
+/// is more than two characters shorter than `{}`, else `{}` (`0.001` and
+/// `12.5` stay, `1e308` is not written with 309 digits, `4.9e-324` not with
+/// 323 zeros).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Num(pub(crate) f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let plain = format!("{}", self.0);
+        let sci = format!("{:e}", self.0);
+        f.write_str(if sci.len() + 2 < plain.len() {
+            &sci
+        } else {
+            &plain
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_take_their_shortest_round_trip_form() {
+        for (x, s) in [
+            (1e308, "1e308"),
+            (-1.03e308, "-1.03e308"),
+            (4.9e-324, "5e-324"),
+            (0.001, "0.001"),
+            (0.0, "0"),
+            (12.5, "12.5"),
+            (1e-7, "1e-7"),
+            (1e6, "1e6"),
+            (100.0, "100"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(Num(x).to_string(), s);
+            assert!(Num(x).to_string().len() <= 24);
+        }
+    }
+}

@@ -275,27 +275,49 @@ pub fn invert_gram<const M: usize>(
 /// (`U S V^T` off by up to 30% of `|A|`) for a few percent of matrices with two
 /// or more zero singular values (dimforge/nalgebra#1172), i.e. exactly the
 /// rank-deficient case this function is for.
+///
+/// The matrix is first divided by its largest absolute entry `s` (a power of
+/// two, so exactly), and the result by `s` again: `A^+ = (A / s)^+ / s`. The
+/// SVD then works on entries of at most 1, whose squared column norms neither
+/// overflow (`|a| ~ 1e154`) nor underflow (`|a| ~ 1e-160`); the answer is exact
+/// to rounding over the whole range of `f64` in which it is representable. A
+/// non-finite entry gives a NaN result (no iteration runs on it).
 pub fn pinv(j: &DMatrix<f64>, rtol: f64) -> DMatrix<f64> {
     let (r, c) = j.shape();
     if r == 0 || c == 0 {
         return DMatrix::zeros(c, r);
     }
-    let (u, sv, v) = jacobi_svd(j);
+    if !j.iter().all(|x| x.is_finite()) {
+        return DMatrix::from_element(c, r, f64::NAN);
+    }
+    let amax = j.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if amax == 0.0 {
+        return DMatrix::zeros(c, r);
+    }
+    let s = power_of_two_scale(amax);
+    let (u, sv, v) = jacobi_svd(&(j / s));
     let smax = sv.iter().fold(0.0f64, |m, &s| m.max(s));
     let mut out = DMatrix::zeros(c, r);
-    for (i, &s) in sv.iter().enumerate() {
-        if s > rtol * smax && s > 0.0 {
-            out += (v.column(i) * u.column(i).transpose()) / s;
+    for (i, &sigma) in sv.iter().enumerate() {
+        if sigma > rtol * smax && sigma > 0.0 {
+            out += (v.column(i) * u.column(i).transpose()) / sigma;
         }
     }
-    out
+    out / s
+}
+
+/// The power of two nearest above `x > 0` (finite): dividing by it is exact.
+fn power_of_two_scale(x: f64) -> f64 {
+    let e = x.log2().ceil().clamp(-1022.0, 1023.0);
+    2f64.powi(e as i32)
 }
 
 /// Thin SVD `A = U diag(s) V^T` by one-sided Jacobi rotations (Hestenes 1958;
 /// Demmel & Veselic 1992): the columns of `A V` are orthogonalised pairwise
 /// until every pair is orthogonal to machine precision; their norms are the
 /// singular values. `k = min(rows, cols)` values, unordered; for a zero singular
-/// value the column of `U` is zero. Allocates.
+/// value the column of `U` is zero. At most 80 sweeps (a NaN entry makes every
+/// sweep rotate, so the bound is reached, with NaN results). Allocates.
 pub fn jacobi_svd(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>, DMatrix<f64>) {
     let wide = a.nrows() < a.ncols();
     // Work on a tall matrix: columns of `w` are rotated, `v` accumulates.
@@ -347,13 +369,21 @@ pub fn jacobi_svd(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>, DMatrix<f64>) {
 }
 
 /// Weighted pseudoinverse `J_w^+ = W^-1 J^T (J W^-1 J^T)^+` (Eq. 20) of any
-/// matrix, with `W^-1 = diag(winv)`; by SVD of `J W^-1/2`, so any rank works.
-/// Allocates.
+/// matrix, with `W^-1 = diag(winv)`; by SVD of `J W^-1/2` ([`pinv`], which
+/// scales first), so any rank and any scale of `J` works. Allocates.
 pub fn weighted_pinv(j: &DMatrix<f64>, winv: &[f64], rtol: f64) -> DMatrix<f64> {
     let sq: Vec<f64> = winv.iter().map(|w| w.sqrt()).collect();
     let ws = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(sq));
-    let a = j * &ws;
-    &ws * pinv(&a, rtol)
+    // J W^-1/2 is formed from J / s (s a power of two), so that the product
+    // does not overflow where the answer itself is representable.
+    let amax = j.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let s = if amax.is_finite() && amax > 0.0 {
+        power_of_two_scale(amax)
+    } else {
+        1.0
+    };
+    let a = (j / s) * &ws;
+    (&ws * pinv(&a, rtol)) / s
 }
 
 /// Damped least-squares inverse `J^T (J J^T + mu^2 I)^-1` (Sec. 2.5, `J^*`).

@@ -71,7 +71,7 @@
 use nalgebra::{DMatrix, Matrix5, Matrix5xX};
 
 use crate::jacobian::Kinematics;
-use crate::linalg::sym_eigen;
+use crate::linalg::{jacobi_svd, sym_eigen};
 use crate::model::MAX_LINKS;
 
 /// Rows of the collective Jacobian (2 primary + 3 secondary).
@@ -252,7 +252,12 @@ impl ArmFrame {
     /// `rho = sqrt(det A_m)`.
     #[inline]
     fn rho(&self) -> f64 {
-        self.det.max(0.0).sqrt()
+        // NaN (kinematics that overflowed) stays NaN rather than becoming 0.
+        if self.det.is_nan() {
+            f64::NAN
+        } else {
+            self.det.max(0.0).sqrt()
+        }
     }
 }
 
@@ -467,21 +472,45 @@ pub fn mobility_gradient_reference(
 }
 
 /// SVD form of the gradient, valid at exact singularities (allocates).
+///
+/// The SVD is the crate's one-sided Jacobi one ([`jacobi_svd`], bounded
+/// sweeps), not nalgebra's, which is wrong for some rank-deficient matrices
+/// (see [`crate::linalg::pinv`]) and never returns on a NaN entry. A
+/// non-finite `J_a` (an angle sum that overflows at a huge, finite `q`) gives
+/// a NaN gradient without any decomposition.
 fn singular_gradient(kin: &Kinematics, ja: &Matrix5xX<f64>, grad: &mut [f64]) {
     let n = kin.n_dof();
-    let m = DMatrix::from_fn(TASK_ROWS, n, |r, c| ja[(r, c)]);
-    let svd = m.svd(true, true);
-    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
-    let sv = svd.singular_values;
-    let rows = sv.len();
-    if rows < TASK_ROWS {
+    if !ja.iter().all(|x| x.is_finite()) {
+        grad.fill(f64::NAN);
+        return;
+    }
+    if n < TASK_ROWS {
         // Fewer coordinates than task rows (a one-link arm): J_a J_a^T is
         // singular everywhere, rho = 0 identically and so is its gradient. The
-        // thin SVD only returns n_dof singular values, so the product formula
+        // thin SVD only has n_dof singular values, so the product formula
         // below would differentiate sqrt(det(J_a^T J_a)) instead.
         grad.fill(0.0);
         return;
     }
+    let m = DMatrix::from_fn(TASK_ROWS, n, |r, c| ja[(r, c)]);
+    let (mut u, mut sv, mut v) = jacobi_svd(&m);
+    // A singular value at the rounding level of sigma_max is zero: its
+    // normalised column is noise (the squares of its entries underflow, so
+    // Jacobi no longer orthogonalises it). Zero it; a zero singular value
+    // leaves its column of U or V zero: complete it to a unit vector
+    // orthogonal to the others (a null vector), which is what the product
+    // formula needs for the one term that survives.
+    let smax = sv.iter().fold(0.0f64, |a, &b| a.max(b));
+    for (k, s) in sv.iter_mut().enumerate() {
+        if *s <= 16.0 * f64::EPSILON * smax {
+            *s = 0.0;
+            u.column_mut(k).fill(0.0);
+            v.column_mut(k).fill(0.0);
+        }
+    }
+    complete_orthonormal(&mut u);
+    complete_orthonormal(&mut v);
+    let rows = sv.len();
     for (i, g) in grad.iter_mut().enumerate() {
         let mut total = 0.0;
         for k in 0..rows {
@@ -498,12 +527,55 @@ fn singular_gradient(kin: &Kinematics, ja: &Matrix5xX<f64>, grad: &mut [f64]) {
             for c in 2..n {
                 ukdv += (u[(0, k)] * kin.djp_dq_entry(i, 0, c)
                     + u[(1, k)] * kin.djp_dq_entry(i, 1, c))
-                    * vt[(k, c)];
+                    * v[(c, k)];
             }
             total += prod * ukdv;
         }
         *g = total;
     }
+}
+
+/// Replace every zero column of `m` (orthonormal columns otherwise) by a unit
+/// vector orthogonal to all the other columns: Gram-Schmidt (twice, for
+/// orthogonality to rounding) of the standard basis vector that keeps the
+/// most of its norm.
+fn complete_orthonormal(m: &mut DMatrix<f64>) {
+    let (rows, cols) = m.shape();
+    for k in 0..cols {
+        if m.column(k).norm() > 0.0 {
+            continue;
+        }
+        let mut best: Option<(f64, nalgebra::DVector<f64>)> = None;
+        for e in 0..rows {
+            let mut x = nalgebra::DVector::<f64>::zeros(rows);
+            x[e] = 1.0;
+            for _ in 0..2 {
+                for j in 0..cols {
+                    if j != k {
+                        let d = m.column(j).dot(&x);
+                        x -= m.column(j) * d;
+                    }
+                }
+            }
+            let nx = x.norm();
+            if best.as_ref().map_or(true, |(b, _)| nx > *b) {
+                best = Some((nx, x));
+            }
+        }
+        if let Some((nx, x)) = best {
+            if nx > 0.0 {
+                m.set_column(k, &(x / nx));
+            }
+        }
+    }
+}
+
+/// Whether the kinematics held by `kin` are finite: a finite `q` whose angle
+/// sums overflow (e.g. two joint angles of `1e308`) gives NaN sines, hence a
+/// NaN end-effector, Jacobian and mobility index.
+pub(crate) fn kinematics_are_finite(kin: &Kinematics) -> bool {
+    let (s, c) = kin.suffix_sums();
+    s.iter().chain(c).all(|x| x.is_finite()) && kin.end_effector().iter().all(|x| x.is_finite())
 }
 
 /// `sqrt(det(J_m,p J_m,p^T))`: the manipulability of the arm columns of `J_p`

@@ -46,7 +46,7 @@ impl UrvmModel {
         if !r.is_finite() || r < 0.0 {
             return Err(Error::invalid(
                 "r",
-                format!("must be finite and >= 0, got {r}"),
+                format!("must be finite and >= 0, got {}", crate::error::Num(r)),
             ));
         }
         if links.is_empty() || links.len() > MAX_LINKS {
@@ -62,7 +62,10 @@ impl UrvmModel {
             if !l.is_finite() || l <= 0.0 {
                 return Err(Error::invalid(
                     "links",
-                    format!("link lengths must be finite and > 0, got {l}"),
+                    format!(
+                        "link lengths must be finite and > 0, got {}",
+                        crate::error::Num(l)
+                    ),
                 ));
             }
         }

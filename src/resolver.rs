@@ -225,7 +225,10 @@ impl ResolverParams {
             if !w.is_finite() || w <= 0.0 {
                 return Err(Error::invalid(
                     "winv",
-                    format!("weights must be finite and > 0 (W positive definite), got {w}"),
+                    format!(
+                        "weights must be finite and > 0 (W positive definite), got {}",
+                        crate::error::Num(w)
+                    ),
                 ));
             }
         }
@@ -235,7 +238,7 @@ impl ResolverParams {
             } else {
                 Err(Error::invalid(
                     name,
-                    format!("must be finite and >= 0, got {v}"),
+                    format!("must be finite and >= 0, got {}", crate::error::Num(v)),
                 ))
             }
         };
@@ -245,7 +248,7 @@ impl ResolverParams {
             } else {
                 Err(Error::invalid(
                     name,
-                    format!("must be finite and > 0, got {v}"),
+                    format!("must be finite and > 0, got {}", crate::error::Num(v)),
                 ))
             }
         };
@@ -266,7 +269,10 @@ impl ResolverParams {
         if !(self.damping_eps.is_finite() && self.damping_eps > 0.0 && self.damping_eps <= 1.0) {
             return Err(Error::invalid(
                 "damping_eps",
-                format!("must be in (0, 1], got {}", self.damping_eps),
+                format!(
+                    "must be in (0, 1], got {}",
+                    crate::error::Num(self.damping_eps)
+                ),
             ));
         }
         nonneg("damping_max", self.damping_max)?;
@@ -539,14 +545,29 @@ impl Resolver {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::invalid(
                 "dt",
-                format!("must be finite and > 0, got {dt}"),
+                format!("must be finite and > 0, got {}", crate::error::Num(dt)),
             ));
         }
         let rho = self.evaluate_at(q, self.params.scheme.uses_gradient()).rho;
+        if !rho.is_finite() {
+            return Err(Error::Numerical {
+                what: "the kinematics at q are not finite (an angle sum overflows)".into(),
+            });
+        }
         let rho_dot = match self.prev_rho {
             Some(p) => (rho - p) / dt,
             None => 0.0,
         };
+        if !rho_dot.is_finite() {
+            return Err(Error::Numerical {
+                what: format!(
+                    "d rho/dt = (rho - rho_prev) / dt is not finite (dt = {})",
+                    crate::error::Num(dt)
+                ),
+            });
+        }
+        // Nothing of the memory changes before this point: a refused
+        // begin_step leaves the resolver as it was.
         let pose = [q[0], q[1], q[2]];
         let station = match self.params.station {
             StationReference::Previous => {
@@ -566,6 +587,9 @@ impl Resolver {
     }
 
     /// `begin_step` followed by `rates` at the same state: one control step.
+    /// Transactional: on error the memory ([`Resolver::memory`]) is as it was
+    /// before the call, so the next step is the one that would have followed
+    /// without the refused one.
     pub fn step(
         &mut self,
         q: &[f64],
@@ -573,8 +597,14 @@ impl Resolver {
         dt: f64,
         qdot: &mut [f64],
     ) -> Result<Diagnostics> {
-        self.begin_step(q, dt)?;
-        self.rates(q, reference, qdot)
+        let saved = self.memory();
+        let out = self
+            .begin_step(q, dt)
+            .and_then(|()| self.rates(q, reference, qdot));
+        if out.is_err() {
+            self.set_memory(saved);
+        }
+        out
     }
 
     /// Joint-space velocity reference `q'` at the state `q` for the end-effector
@@ -596,6 +626,11 @@ impl Resolver {
             .ok_or_else(|| Error::invalid("call sequence", "rates() called before begin_step()"))?;
         let p = Scalars::of(&self.params);
         let mob = self.evaluate_at(q, p.scheme.uses_gradient());
+        if !mob.rho.is_finite() {
+            return Err(Error::Numerical {
+                what: "the kinematics at q are not finite (an angle sum overflows)".into(),
+            });
+        }
         let ee = self.kin.end_effector();
         let mut d = Diagnostics {
             end_effector: ee,
@@ -731,6 +766,17 @@ impl Resolver {
         if !finite {
             return Err(Error::Numerical {
                 what: "the joint-rate solution is not finite".into(),
+            });
+        }
+        let diag_finite = [d.rho, d.sigma_min, d.k, d.gamma, d.rho_dot, d.damping]
+            .iter()
+            .chain(&d.end_effector)
+            .chain(&d.ep)
+            .chain(&d.es)
+            .all(|x| x.is_finite());
+        if !diag_finite {
+            return Err(Error::Numerical {
+                what: "a diagnostic (task error, d rho/dt) is not finite".into(),
             });
         }
         Ok(d)

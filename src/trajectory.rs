@@ -56,7 +56,10 @@ impl Trajectory {
             if !d.is_finite() || d <= 0.0 {
                 return Err(Error::invalid(
                     "durations",
-                    format!("segment durations must be finite and > 0, got {d}"),
+                    format!(
+                        "segment durations must be finite and > 0, got {}",
+                        crate::error::Num(d)
+                    ),
                 ));
             }
         }

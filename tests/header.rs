@@ -72,3 +72,34 @@ fn cmake_package_version_matches_the_crate() {
         "cmake/urvmConfigVersion.cmake lacks `{want}`"
     );
 }
+
+#[test]
+fn status_all_lists_every_status_of_the_enum_in_value_order() {
+    // `UrvmStatus_ALL` (written by cbindgen.toml) must name exactly the
+    // enumerators of `enum UrvmStatus`, in value order, spelled as declared.
+    let h = generate();
+    let start = h.find("enum UrvmStatus\n").expect("enum UrvmStatus");
+    let body = &h[start..h[start..].find("};").unwrap() + start];
+    let mut declared: Vec<(i64, String)> = body
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim().trim_end_matches(',');
+            let (name, value) = l.split_once(" = ")?;
+            name.starts_with("URVM_STATUS_")
+                .then(|| (value.parse().unwrap(), name.to_string()))
+        })
+        .collect();
+    declared.sort();
+    let names: Vec<String> = declared.into_iter().map(|(_, n)| n).collect();
+    assert!(names.len() >= 11, "{names:?}");
+    let line = h
+        .lines()
+        .find(|l| l.starts_with("#define UrvmStatus_ALL "))
+        .expect("UrvmStatus_ALL");
+    let list = line["#define UrvmStatus_ALL ".len()..]
+        .trim()
+        .trim_start_matches('{')
+        .trim_end_matches('}');
+    let listed: Vec<String> = list.split(',').map(|s| s.trim().to_string()).collect();
+    assert_eq!(listed, names);
+}

@@ -116,14 +116,17 @@ pub fn ellipsoid_added_mass(a: f64, b: f64, c: f64, rho: f64) -> Result<[f64; 3]
         if !v.is_finite() || v <= 0.0 {
             return Err(Error::invalid(
                 "ellipsoid semi-axis",
-                format!("`{name}` must be finite and > 0, got {v}"),
+                format!(
+                    "`{name}` must be finite and > 0, got {}",
+                    crate::error::Num(v)
+                ),
             ));
         }
     }
     if !rho.is_finite() || rho < 0.0 {
         return Err(Error::invalid(
             "rho",
-            format!("must be finite and >= 0, got {rho}"),
+            format!("must be finite and >= 0, got {}", crate::error::Num(rho)),
         ));
     }
     let (a2, b2, c2) = (a * a, b * b, c * c);
@@ -158,7 +161,12 @@ fn carlson_rd(x: f64, y: f64, z: f64) -> f64 {
     let mut sum = 0.0;
     let mut fac = 1.0;
     let (mut ave, mut dx, mut dy, mut dz);
+    // Each duplication divides the deviations by 4; 200 of them reach any
+    // tolerance from any finite start. The bound only matters for arguments
+    // whose squares overflowed (NaN deviations), which then give NaN.
+    let mut iterations = 0;
     loop {
+        iterations += 1;
         let (sx, sy, sz) = (xt.sqrt(), yt.sqrt(), zt.sqrt());
         let lambda = sx * (sy + sz) + sy * sz;
         sum += fac / (sz * (zt + lambda));
@@ -170,7 +178,7 @@ fn carlson_rd(x: f64, y: f64, z: f64) -> f64 {
         dx = (ave - xt) / ave;
         dy = (ave - yt) / ave;
         dz = (ave - zt) / ave;
-        if dx.abs().max(dy.abs()).max(dz.abs()) <= ERRTOL {
+        if dx.abs().max(dy.abs()).max(dz.abs()) <= ERRTOL || iterations >= 200 {
             break;
         }
     }
@@ -400,8 +408,14 @@ impl ModelScale {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DynamicsParams {
     /// Water density (kg/m^3), >= 0. Default [`SEAWATER_DENSITY`]. It scales
-    /// the link added mass, drag and buoyancy and the vehicle's buoyancy; the
-    /// vehicle's added mass and drag are given as coefficients.
+    /// the terms given as coefficients: the links' normal added mass
+    /// ([`LinkParams::added_mass_coefficient`]), cross-flow drag
+    /// ([`LinkParams::drag_coefficient`]) and skin friction, and the buoyancy of
+    /// vehicle and links. It does **not** scale the terms given as absolute
+    /// values: the vehicle's added-mass matrix and drag, and the links'
+    /// [`LinkParams::axial_added_mass`] and [`LinkParams::linear_drag`]. So
+    /// `fluid_density = 0` alone is not the rigid-body model;
+    /// [`DynamicsParams::rigid_body`] is.
     pub fluid_density: f64,
     /// Gravity in the WORLD frame (m/s^2), `[g_x, g_y, g_z]` with `x, y` the
     /// plane of motion. Default `[0, 0, -9.81]`: the plane is horizontal and the
@@ -440,6 +454,23 @@ impl DynamicsParams {
         }
     }
 
+    /// The rigid-body model of the same URVM: every fluid term off
+    /// (`fluid_density = 0` and every term given as an absolute value, the
+    /// vehicle's added mass and drag and the links' axial added mass and
+    /// linear drag, set to 0); masses, inertias, gravity and limits kept. Then
+    /// `M(q)` is the rigid-body inertia alone, `D = 0` and `G` the weight.
+    pub fn rigid_body(mut self) -> Self {
+        self.fluid_density = 0.0;
+        self.vehicle.added_mass = [[0.0; 3]; 3];
+        self.vehicle.linear_drag = [0.0; 3];
+        self.vehicle.quadratic_drag = [0.0; 3];
+        for l in &mut self.links {
+            l.axial_added_mass = 0.0;
+            l.linear_drag = 0.0;
+        }
+        self
+    }
+
     /// The same parameters with every drag coefficient set to zero (an ideal
     /// fluid: added mass, no dissipation).
     pub fn without_drag(mut self) -> Self {
@@ -460,19 +491,28 @@ impl DynamicsParams {
         if !ok(scale.mass, true) {
             return Err(Error::invalid(
                 "ModelScale::mass",
-                format!("must be finite and > 0, got {}", scale.mass),
+                format!(
+                    "must be finite and > 0, got {}",
+                    crate::error::Num(scale.mass)
+                ),
             ));
         }
         if !ok(scale.added_mass, false) {
             return Err(Error::invalid(
                 "ModelScale::added_mass",
-                format!("must be finite and >= 0, got {}", scale.added_mass),
+                format!(
+                    "must be finite and >= 0, got {}",
+                    crate::error::Num(scale.added_mass)
+                ),
             ));
         }
         if !ok(scale.drag, false) {
             return Err(Error::invalid(
                 "ModelScale::drag",
-                format!("must be finite and >= 0, got {}", scale.drag),
+                format!(
+                    "must be finite and >= 0, got {}",
+                    crate::error::Num(scale.drag)
+                ),
             ));
         }
         let mut p = self.clone();
@@ -578,7 +618,10 @@ fn finite_pos(name: &'static str, v: f64) -> Result<()> {
     if v > 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(name, format!("must be > 0, got {v}")))
+        Err(Error::invalid(
+            name,
+            format!("must be > 0, got {}", crate::error::Num(v)),
+        ))
     }
 }
 
@@ -587,7 +630,10 @@ fn finite_nonneg(name: &'static str, v: f64) -> Result<()> {
     if v >= 0.0 {
         Ok(())
     } else {
-        Err(Error::invalid(name, format!("must be >= 0, got {v}")))
+        Err(Error::invalid(
+            name,
+            format!("must be >= 0, got {}", crate::error::Num(v)),
+        ))
     }
 }
 
@@ -600,7 +646,7 @@ fn limit(name: &'static str, v: f64) -> Result<()> {
     } else {
         Err(Error::invalid(
             name,
-            format!("must be > 0 (or infinite), got {v}"),
+            format!("must be > 0 (or infinite), got {}", crate::error::Num(v)),
         ))
     }
 }
@@ -616,7 +662,7 @@ fn check_added_mass(a: &[[f64; 3]; 3]) -> Result<()> {
     let tol = 1e-9 * scale.max(f64::MIN_POSITIVE);
     for (i, row) in a.iter().enumerate() {
         for (j, &aij) in row.iter().enumerate().take(i) {
-            if (aij - a[j][i]).abs() > tol {
+            if !((0.5 * aij - 0.5 * a[j][i]).abs() <= 0.5 * tol) {
                 return Err(Error::invalid(
                     NAME,
                     format!(
@@ -627,12 +673,26 @@ fn check_added_mass(a: &[[f64; 3]; 3]) -> Result<()> {
             }
         }
     }
-    let m = nalgebra::Matrix3::from_fn(|i, j| 0.5 * (a[i][j] + a[j][i]));
-    let min_eig = m.symmetric_eigenvalues().min();
-    if min_eig < -tol {
+    if scale == 0.0 {
+        return Ok(());
+    }
+    // Eigenvalues of A / scale (entries of at most 1, so nothing overflows;
+    // 0.5 (a + b) / scale is formed as 0.5 a / scale + 0.5 b / scale), by the
+    // crate's bounded Jacobi method on finite entries. A NaN anywhere fails
+    // the test below: it is written so that only a number `>= -tol` passes.
+    let m = nalgebra::Matrix3::from_fn(|i, j| 0.5 * (a[i][j] / scale) + 0.5 * (a[j][i] / scale));
+    let (vals, _) = crate::linalg::sym_eigen(&m);
+    let min_eig = vals.iter().fold(
+        f64::INFINITY,
+        |lo, &l| if l < lo || l.is_nan() { l } else { lo },
+    );
+    if !(min_eig >= -1e-9) {
         return Err(Error::invalid(
             NAME,
-            format!("must be positive semi-definite, smallest eigenvalue {min_eig}"),
+            format!(
+                "must be positive semi-definite, smallest eigenvalue {}",
+                crate::error::Num(min_eig * scale)
+            ),
         ));
     }
     Ok(())

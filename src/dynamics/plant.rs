@@ -144,7 +144,7 @@ impl Plant {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::invalid(
                 "dt",
-                format!("must be finite and > 0, got {dt}"),
+                format!("must be finite and > 0, got {}", crate::error::Num(dt)),
             ));
         }
         dist.check()?;

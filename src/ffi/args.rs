@@ -9,8 +9,8 @@ use std::ffi::{c_char, CStr};
 use std::mem::size_of;
 
 use super::status::{FfiError, FfiResult};
-use super::URVM_MAX_LINKS;
-use crate::error::{check_finite, check_len, Error};
+use super::{URVM_DT_MAX, URVM_DT_MIN, URVM_MAX_LINKS};
+use crate::error::{check_finite, check_len, Error, Num};
 
 /// Check that `ptr` is non-NULL and suitably aligned for `T`.
 fn check_ptr<T>(ptr: *const T, what: &'static str) -> FfiResult<()> {
@@ -117,12 +117,72 @@ pub(crate) unsafe fn read_str<'a>(ptr: *const c_char, what: &'static str) -> Ffi
         .map_err(|_| Error::invalid(what, "not valid UTF-8").into())
 }
 
+/// Plain data written to the caller field by field (never as a whole value,
+/// whose padding bytes are undefined), so that a struct built in zeroed memory
+/// has every byte defined, padding included (a caller may `memcmp` it).
+///
+/// # Safety
+/// `write_fields` must write every field of `self` at `dst` and nothing
+/// outside `*dst`.
+pub(crate) unsafe trait Fields: Copy {
+    /// Write `self` at `dst`, field by field.
+    ///
+    /// # Safety
+    /// `dst` must be valid for writing a `Self`.
+    unsafe fn write_fields(&self, dst: *mut Self);
+}
+
+macro_rules! plain_fields {
+    ($($t:ty),*) => {$(
+        // SAFETY: a number has no padding; one write covers it.
+        unsafe impl Fields for $t {
+            unsafe fn write_fields(&self, dst: *mut Self) {
+                // SAFETY: valid for writing, by contract.
+                unsafe { dst.write(*self) }
+            }
+        }
+    )*};
+}
+plain_fields!(f64, u32, u64);
+
+// SAFETY: writes each element, all inside the array.
+unsafe impl<T: Fields, const N: usize> Fields for [T; N] {
+    unsafe fn write_fields(&self, dst: *mut Self) {
+        for (i, x) in self.iter().enumerate() {
+            // SAFETY: element i of the array at `dst`.
+            unsafe { x.write_fields(dst.cast::<T>().add(i)) };
+        }
+    }
+}
+
+/// Implement [`Fields`] for a `#[repr(C)]` struct from the list of all its
+/// fields (the destructuring is exhaustive: a new field that is not listed
+/// fails to compile).
+macro_rules! struct_fields {
+    ($t:ty { $($f:ident),* $(,)? }) => {
+        // SAFETY: every field is listed (exhaustive destructuring) and
+        // written at its own place inside `*dst`.
+        unsafe impl $crate::ffi::args::Fields for $t {
+            unsafe fn write_fields(&self, dst: *mut Self) {
+                let Self { $($f),* } = self;
+                $(
+                    // SAFETY: the field's place inside `*dst`, valid for writing.
+                    unsafe {
+                        $crate::ffi::args::Fields::write_fields($f, std::ptr::addr_of_mut!((*dst).$f))
+                    };
+                )*
+            }
+        }
+    };
+}
+pub(crate) use struct_fields;
+
 /// A `#[repr(C)]` struct whose first field is `uint32_t struct_size`.
 ///
 /// # Safety
 /// Implementors must be `#[repr(C)]`, start with a `u32` `struct_size`, and be
 /// valid for any bit pattern of their fields (plain numbers only).
-pub(crate) unsafe trait Versioned: Copy {
+pub(crate) unsafe trait Versioned: Fields {
     /// Name in messages.
     const NAME: &'static str;
     /// The sizes of the versions this library accepts, oldest first (the last
@@ -217,13 +277,15 @@ impl<T: Versioned> VersionedOut<T> {
             return;
         }
         value.set_struct_size(self.size as u32);
-        // SAFETY: the caller's struct has size <= size_of::<T>() bytes.
+        // Built in zeroed memory field by field, so every byte the caller gets
+        // is defined, padding included.
+        let mut buf = std::mem::MaybeUninit::<T>::zeroed();
+        // SAFETY: `buf` is valid for writing a T.
+        unsafe { value.write_fields(buf.as_mut_ptr()) };
+        // SAFETY: the caller's struct has size <= size_of::<T>() bytes; `buf`
+        // has size_of::<T>() initialised bytes.
         unsafe {
-            std::ptr::copy_nonoverlapping(
-                &value as *const T as *const u8,
-                self.ptr as *mut u8,
-                self.size,
-            )
+            std::ptr::copy_nonoverlapping(buf.as_ptr() as *const u8, self.ptr as *mut u8, self.size)
         };
     }
 }
@@ -257,15 +319,50 @@ pub(crate) unsafe fn write_params_default<T: Versioned>(
     Ok(())
 }
 
-/// Check a time step: finite (else the error names `what`) and `> 0`.
+/// Check a time step: finite (else the error names `what`) and in
+/// `[URVM_DT_MIN, URVM_DT_MAX]`.
 pub(crate) fn check_dt(what: &'static str, dt: f64) -> FfiResult<()> {
     if !dt.is_finite() {
         return Err(Error::NonFinite { what }.into());
     }
-    if dt <= 0.0 {
-        return Err(Error::invalid("dt", format!("must be > 0, got {dt}")).into());
+    if !(URVM_DT_MIN..=URVM_DT_MAX).contains(&dt) {
+        return Err(Error::invalid(
+            "dt",
+            format!(
+                "must be in [{}, {}] s, got {}",
+                Num(URVM_DT_MIN),
+                Num(URVM_DT_MAX),
+                Num(dt)
+            ),
+        )
+        .into());
     }
     Ok(())
+}
+
+/// Refuse a computed output that is not finite (`URVM_STATUS_NUMERICAL`):
+/// checked before anything is written.
+pub(crate) fn check_finite_out(what: &'static str, values: &[f64]) -> FfiResult<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::Numerical {
+            what: format!("the computed {what} is not finite"),
+        }
+        .into())
+    }
+}
+
+/// A zeroed buffer of `len` values for a caller-given length, allocated
+/// fallibly: a length the allocator cannot serve is refused
+/// (`URVM_STATUS_INVALID_PARAMETER`) instead of aborting the process.
+pub(crate) fn try_zeroed(what: &'static str, len: usize) -> FfiResult<Vec<f64>> {
+    let mut v = Vec::new();
+    if v.try_reserve_exact(len).is_err() {
+        return Err(Error::invalid(what, format!("{len} values cannot be allocated")).into());
+    }
+    v.resize(len, 0.0);
+    Ok(v)
 }
 
 /// The value of a C enum field: `values[v]`, or an error naming `field` and
@@ -297,6 +394,7 @@ mod tests {
         struct_size: u32,
         x: f64,
     }
+    struct_fields!(Probe { struct_size, x });
     // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
     unsafe impl Versioned for Probe {
         const NAME: &'static str = "Probe";
@@ -347,8 +445,12 @@ mod tests {
         );
         assert_eq!(
             check_dt("params.dt", 0.0),
-            Err(FfiError::Core(Error::invalid("dt", "must be > 0, got 0")))
+            Err(FfiError::Core(Error::invalid(
+                "dt",
+                "must be in [1e-9, 1000] s, got 0"
+            )))
         );
+        assert!(check_dt("dt", 1.03e308).is_err() && check_dt("dt", 4.9e-324).is_err());
         assert!(check_n_links(1).is_ok() && check_n_links(URVM_MAX_LINKS).is_ok());
         assert!(check_n_links(0).is_err() && check_n_links(URVM_MAX_LINKS + 1).is_err());
     }

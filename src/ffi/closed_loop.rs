@@ -5,8 +5,8 @@
 //! `src/closed_loop.rs` for the reference interpolation and control timing.
 
 use super::args::{
-    check_dt, check_out, enum_value, read_versioned, write_optional_value, write_out,
-    write_params_default, Versioned, VersionedOut,
+    check_dt, check_out, enum_value, read_versioned, struct_fields, write_optional_value,
+    write_out, write_params_default, Versioned, VersionedOut,
 };
 use super::control::UrvmControllerParams;
 use super::dynamics::{read_disturbances, UrvmDisturbances, UrvmDynamicsParams};
@@ -73,6 +73,18 @@ pub struct UrvmClosedLoopParams {
     pub vehicle_wrench: [f64; 3],
 }
 
+struct_fields!(UrvmClosedLoopParams {
+    struct_size,
+    integrator,
+    reference,
+    timing,
+    n_dof,
+    dt,
+    q0,
+    current,
+    vehicle_wrench
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmClosedLoopParams {
     const NAME: &'static str = "UrvmClosedLoopParams";
@@ -119,6 +131,17 @@ pub struct UrvmClosedLoopReport {
     pub resolver: UrvmDiagnostics,
 }
 
+struct_fields!(UrvmClosedLoopReport {
+    struct_size,
+    n_saturated,
+    saturated,
+    time,
+    ee_error,
+    joint_error,
+    power,
+    resolver
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmClosedLoopReport {
     const NAME: &'static str = "UrvmClosedLoopReport";
@@ -154,6 +177,21 @@ pub struct UrvmDynamicSummary {
     /// Largest desired acceleration fed to the controller.
     pub peak_desired_acceleration: f64,
 }
+
+struct_fields!(UrvmDynamicSummary {
+    struct_size,
+    duration,
+    max_ee_error,
+    max_joint_error,
+    peak_thrust,
+    rms_thrust,
+    peak_yaw_moment,
+    peak_joint_torque,
+    rms_joint_torque,
+    energy,
+    saturated_time,
+    peak_desired_acceleration
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDynamicSummary {

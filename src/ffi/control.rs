@@ -3,8 +3,8 @@
 //! the plant's actuator limits. Its step does not allocate.
 
 use super::args::{
-    check_dt, check_out, read_into, read_versioned, write_out, write_params_default, Versioned,
-    VersionedOut,
+    check_dt, check_finite_out, check_out, read_into, read_versioned, struct_fields, write_out,
+    write_params_default, Versioned, VersionedOut,
 };
 use super::dynamics::{read_disturbances, UrvmDisturbances, UrvmDynamicsParams};
 use super::handles::{call_mut, create, release, Handle, Header};
@@ -44,6 +44,19 @@ pub struct UrvmControllerParams {
     /// Vehicle wrench the controller compensates `[F_x, F_y, M_z]` (N, N m).
     pub wrench_estimate: [f64; 3],
 }
+
+struct_fields!(UrvmControllerParams {
+    struct_size,
+    n_dof,
+    saturate,
+    kc,
+    kv,
+    model_scale_mass,
+    model_scale_added_mass,
+    model_scale_drag,
+    current_estimate,
+    wrench_estimate
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmControllerParams {
@@ -141,6 +154,14 @@ pub struct UrvmControlReport {
     /// The commanded acceleration `q''_d + K_v (q'_d - q') + K_c (q_d - q)`.
     pub commanded_acceleration: [f64; URVM_MAX_DOF],
 }
+
+struct_fields!(UrvmControlReport {
+    struct_size,
+    n_saturated,
+    saturated,
+    demand,
+    commanded_acceleration
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmControlReport {
@@ -307,8 +328,12 @@ pub unsafe extern "C" fn urvm_controller_step(
             let sat = c
                 .ctrl
                 .step(&c.q, &c.qd, &c.q_ref, &c.qd_ref, &c.qdd_ref, &mut c.tau)?;
+            let rep = UrvmControlReport::of(sat, &c.ctrl);
+            check_finite_out("tau", &c.tau)?;
+            check_finite_out("report.demand", &rep.demand)?;
+            check_finite_out("report.commanded_acceleration", &rep.commanded_acceleration)?;
             write_out(tau, &c.tau);
-            report.write(UrvmControlReport::of(sat, &c.ctrl));
+            report.write(rep);
             Ok(())
         })
     }

@@ -11,7 +11,8 @@
 use nalgebra::DMatrix;
 
 use super::args::{
-    check_out, read_array, read_into, read_versioned, write_out, Versioned, VersionedOut,
+    check_finite_out, check_out, read_array, read_into, read_versioned, struct_fields, write_out,
+    Versioned, VersionedOut,
 };
 use super::handles::{call_mut, create, release, Handle, Header};
 use super::kinematics::{copy_model, UrvmModel};
@@ -44,6 +45,16 @@ pub struct UrvmVehicleParams {
     pub center_of_buoyancy: [f64; 2],
 }
 
+struct_fields!(UrvmVehicleParams {
+    mass,
+    yaw_inertia,
+    added_mass,
+    linear_drag,
+    quadratic_drag,
+    displaced_volume,
+    center_of_buoyancy
+});
+
 /// Parameters of one arm link (a cylinder; LINK frame at the joint, x along
 /// the link).
 #[repr(C)]
@@ -72,6 +83,20 @@ pub struct UrvmLinkParams {
     /// Centre of buoyancy along the link from the joint (m).
     pub center_of_buoyancy: f64,
 }
+
+struct_fields!(UrvmLinkParams {
+    mass,
+    center_of_mass,
+    inertia,
+    diameter,
+    added_mass_coefficient,
+    axial_added_mass,
+    drag_coefficient,
+    linear_drag,
+    skin_friction_coefficient,
+    displaced_volume,
+    center_of_buoyancy
+});
 
 /// `From` both ways between a C struct and the crate's struct with the same
 /// fields (plain numbers), from one list of the fields.
@@ -127,7 +152,13 @@ pub struct UrvmDynamicsParams {
     /// Entries of `links` and `limit_joint_torque` in use; must equal the
     /// model's number of links.
     pub n_links: u32,
-    /// Water density (kg/m^3), >= 0.
+    /// Water density (kg/m^3), >= 0. It scales the terms given as
+    /// coefficients: the links' normal added mass (`added_mass_coefficient`),
+    /// cross-flow drag (`drag_coefficient`) and skin friction, and the buoyancy
+    /// of vehicle and links. It does not scale the terms given as absolute
+    /// values (the vehicle's `added_mass`, `linear_drag`, `quadratic_drag`, the
+    /// links' `axial_added_mass` and `linear_drag`): `fluid_density = 0` alone
+    /// is not the rigid-body model; `urvm_dynamics_params_rigid_body` is.
     pub fluid_density: f64,
     /// Gravity in the WORLD frame (m/s^2), `[g_x, g_y, g_z]`, `x, y` the plane
     /// of motion; default `[0, 0, -9.81]` (horizontal plane: `G = 0`).
@@ -145,6 +176,19 @@ pub struct UrvmDynamicsParams {
     /// Joint torque limits (N m), > 0 (may be infinite).
     pub limit_joint_torque: [f64; URVM_MAX_LINKS],
 }
+
+struct_fields!(UrvmDynamicsParams {
+    struct_size,
+    n_links,
+    fluid_density,
+    gravity,
+    vehicle,
+    links,
+    limit_surge_force,
+    limit_sway_force,
+    limit_yaw_moment,
+    limit_joint_torque
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDynamicsParams {
@@ -230,6 +274,12 @@ pub struct UrvmDisturbances {
     pub vehicle_wrench: [f64; 3],
 }
 
+struct_fields!(UrvmDisturbances {
+    struct_size,
+    current,
+    vehicle_wrench
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDisturbances {
     const NAME: &'static str = "UrvmDisturbances";
@@ -276,7 +326,9 @@ impl Handle for UrvmDynamics {
 /// default vehicle, one heavy-duty link per link, default limits).
 ///
 /// # Safety
-/// `params` NULL or with its `struct_size` set; `model` NULL or a model handle.
+/// `params` must be NULL (refused) or point to a `UrvmDynamicsParams` with its
+/// `struct_size` set; `model` must be a live model handle (NULL is refused
+/// with `URVM_STATUS_NULL_POINTER`: the defaults depend on the geometry).
 #[no_mangle]
 pub unsafe extern "C" fn urvm_dynamics_params_default(
     params: *mut UrvmDynamicsParams,
@@ -288,6 +340,51 @@ pub unsafe extern "C" fn urvm_dynamics_params_default(
         out.write(UrvmDynamicsParams::from_params(&DynamicsParams::for_model(
             &m,
         )));
+        Ok(())
+    })
+}
+
+/// Turn `params` (in place) into the rigid-body model of the same URVM: every
+/// fluid term off, i.e. `fluid_density = 0` **and** the terms that are given
+/// as absolute values rather than as coefficients of the density set to 0 (the
+/// vehicle's `added_mass`, `linear_drag`, `quadratic_drag`, each link's
+/// `axial_added_mass` and `linear_drag`). Masses, inertias, geometry, gravity
+/// and limits are kept. With it `M(q)` is the rigid-body inertia alone, `D = 0`
+/// and `G` is the weight alone. This is the one documented way to get the
+/// rigid-body model (`DynamicsParams::rigid_body` in Rust).
+///
+/// # Safety
+/// `params` must be NULL (refused) or point to a `UrvmDynamicsParams` with its
+/// `struct_size` set, valid for reading and writing that many bytes.
+#[no_mangle]
+pub unsafe extern "C" fn urvm_dynamics_params_rigid_body(
+    params: *mut UrvmDynamicsParams,
+) -> UrvmStatus {
+    call("urvm_dynamics_params_rigid_body", || {
+        // SAFETY: NULL refused; valid for its struct_size bytes by contract.
+        let out = unsafe { VersionedOut::new(params, "params")? };
+        // The caller's struct (its struct_size checked) over the crate's
+        // defaults for the fields an older struct lacks; nothing else is
+        // validated here (urvm_dynamics_create does it).
+        let defaults = UrvmDynamicsParams::from_params(&DynamicsParams::default());
+        // SAFETY: as above.
+        let mut p = unsafe { read_versioned(params as *const _, "params", defaults)? };
+        // The crate's definition, applied to every link entry of the struct.
+        let rigid = DynamicsParams {
+            fluid_density: p.fluid_density,
+            gravity: p.gravity,
+            vehicle: (&p.vehicle).into(),
+            links: p.links.iter().map(LinkParams::from).collect(),
+            limits: ActuatorLimits::unlimited(0),
+        }
+        .rigid_body();
+        p.fluid_density = rigid.fluid_density;
+        p.vehicle = (&rigid.vehicle).into();
+        for (c, l) in p.links.iter_mut().zip(&rigid.links) {
+            *c = l.into();
+        }
+        // SAFETY: checked by VersionedOut::new.
+        unsafe { out.write(p) };
         Ok(())
     })
 }
@@ -365,6 +462,7 @@ impl UrvmDynamics {
         let n = self.n();
         check_out(out, out_len, n * n, what)?;
         eval(self)?;
+        check_finite_out(what, self.mat.as_slice())?;
         for r in 0..n {
             for c in 0..n {
                 // SAFETY: checked above: `out` has n * n values.
@@ -384,6 +482,8 @@ impl UrvmDynamics {
     ) -> FfiResult<()> {
         check_out(out, out_len, self.n(), what)?;
         eval(self)?;
+        check_finite_out(what, &self.out)?;
+        // SAFETY: `out` checked above for n_dof values.
         unsafe { write_out(out, &self.out) };
         Ok(())
     }

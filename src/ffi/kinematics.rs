@@ -9,17 +9,18 @@
 use nalgebra::{DMatrix, Matrix2xX};
 
 use super::args::{
-    check_n_links, check_out, read_into, read_versioned, write_out, write_value, Versioned,
-    VersionedOut,
+    check_finite_out, check_n_links, check_out, read_into, read_versioned, struct_fields,
+    write_out, write_value, Versioned, VersionedOut,
 };
 use super::handles::{call_ref, create, release, with_ref, Handle, Header};
-use super::status::{call, FfiError, FfiResult, UrvmStatus};
+use super::status::{call, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
-use crate::error::{check_finite, Error};
+use crate::error::{check_finite, check_len, Error};
 use crate::jacobian::Kinematics;
 use crate::linalg::weighted_pinv;
 use crate::mobility::{
-    arm_manipulability, mobility_gradient, mobility_index, Mobility, MobilityWorkspace, TASK_ROWS,
+    arm_manipulability, kinematics_are_finite, mobility_gradient, mobility_index, Mobility,
+    MobilityWorkspace, TASK_ROWS,
 };
 
 /// Geometry of a planar URVM (Sec. 4, Fig. 2). Versioned: set `struct_size` to
@@ -38,6 +39,13 @@ pub struct UrvmModelParams {
     /// Paper: 1, 1, 1.
     pub links: [f64; URVM_MAX_LINKS],
 }
+
+struct_fields!(UrvmModelParams {
+    struct_size,
+    n_links,
+    r,
+    links
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmModelParams {
@@ -84,6 +92,15 @@ pub struct UrvmMobility {
     /// arm alone, Sec. 5); equals `rho`.
     pub arm: f64,
 }
+
+struct_fields!(UrvmMobility {
+    struct_size,
+    rho,
+    normalized,
+    sigma_min,
+    sigma_max,
+    arm
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmMobility {
@@ -200,6 +217,12 @@ unsafe fn kinematics_at(m: &UrvmModel, q: *const f64, q_len: usize) -> FfiResult
     unsafe { read_into(&mut buf[..n], q, q_len, "q")? };
     let mut k = Kinematics::new(&m.model);
     k.update(&m.model, &buf[..n]);
+    if !kinematics_are_finite(&k) {
+        return Err(Error::Numerical {
+            what: "the kinematics at q are not finite (an angle sum overflows)".into(),
+        }
+        .into());
+    }
     Ok(k)
 }
 
@@ -236,7 +259,9 @@ pub unsafe extern "C" fn urvm_forward_kinematics(
             let n = m.model.n_dof();
             read_into(&mut buf[..n], q, q_len, "q")?;
             check_out(pose, pose_len, 3, "pose")?;
-            write_out(pose, &m.model.forward_kinematics(&buf[..n]));
+            let p = m.model.forward_kinematics(&buf[..n]);
+            check_finite_out("end-effector pose (an angle sum overflows)", &p)?;
+            write_out(pose, &p);
             Ok(())
         })
     }
@@ -321,6 +346,13 @@ pub unsafe extern "C" fn urvm_primary_jacobian_derivative(
     }
 }
 
+fn check_mobility(m: &UrvmMobility) -> FfiResult<()> {
+    check_finite_out(
+        "mobility",
+        &[m.rho, m.normalized, m.sigma_min, m.sigma_max, m.arm],
+    )
+}
+
 fn mobility_struct(mob: &Mobility, kin: &Kinematics) -> UrvmMobility {
     UrvmMobility {
         struct_size: 0,
@@ -349,8 +381,9 @@ pub unsafe extern "C" fn urvm_mobility_index(
             let kin = kinematics_at(m, q, q_len)?;
             let out = VersionedOut::new(mobility, "mobility")?;
             let mut ws = MobilityWorkspace::new(m.model.n_dof());
-            let mob = mobility_index(&kin, &mut ws);
-            out.write(mobility_struct(&mob, &kin));
+            let mob = mobility_struct(&mobility_index(&kin, &mut ws), &kin);
+            check_mobility(&mob)?;
+            out.write(mob);
             Ok(())
         })
     }
@@ -379,9 +412,11 @@ pub unsafe extern "C" fn urvm_mobility_gradient(
             let out = VersionedOut::optional(mobility, "mobility")?;
             let mut ws = MobilityWorkspace::new(n);
             let mut g = [0.0; URVM_MAX_DOF];
-            let mob = mobility_gradient(&kin, &mut ws, &mut g[..n]);
+            let mob = mobility_struct(&mobility_gradient(&kin, &mut ws, &mut g[..n]), &kin);
+            check_finite_out("gradient", &g[..n])?;
+            check_mobility(&mob)?;
             write_out(grad, &g[..n]);
-            out.write(mobility_struct(&mob, &kin));
+            out.write(mob);
             Ok(())
         })
     }
@@ -423,15 +458,25 @@ pub unsafe extern "C" fn urvm_weighted_pinv(
             }
         }
         let size = rows * cols;
+        check_len("j", size, j_len)?;
+        check_len("winv", cols, winv_len)?;
         let mut jv = vec![0.0; size];
         unsafe { read_into(&mut jv, j, j_len, "j")? };
         let mut w = vec![0.0; cols];
         unsafe { read_into(&mut w, winv, winv_len, "winv")? };
         if let Some(&bad) = w.iter().find(|&&x| x <= 0.0) {
-            return Err(Error::invalid("winv", format!("weights must be > 0, got {bad}")).into());
+            return Err(Error::invalid(
+                "winv",
+                format!("weights must be > 0, got {}", crate::error::Num(bad)),
+            )
+            .into());
         }
         if !(rtol.is_finite() && rtol > 0.0 && rtol < 1.0) {
-            return Err(Error::invalid("rtol", format!("must be in (0, 1), got {rtol}")).into());
+            return Err(Error::invalid(
+                "rtol",
+                format!("must be in (0, 1), got {}", crate::error::Num(rtol)),
+            )
+            .into());
         }
         check_out(out, out_len, size, "out")?;
         let jm = DMatrix::from_row_slice(rows, cols, &jv);
@@ -442,11 +487,7 @@ pub unsafe extern "C" fn urvm_weighted_pinv(
                 rm[r * rows + c] = p[(r, c)];
             }
         }
-        if rm.iter().any(|v| !v.is_finite()) {
-            return Err(FfiError::Core(Error::Numerical {
-                what: "the pseudoinverse is not finite".into(),
-            }));
-        }
+        check_finite_out("pseudoinverse", &rm)?;
         unsafe { write_out(out, &rm) };
         Ok(())
     })

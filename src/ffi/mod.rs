@@ -61,6 +61,19 @@ pub const URVM_VERSION_MINOR: u32 = 1;
 /// Patch version of the library.
 pub const URVM_VERSION_PATCH: u32 = 0;
 
+/// Smallest time step `dt` (s) any step function accepts.
+pub const URVM_DT_MIN: f64 = 1e-9;
+/// Largest time step `dt` (s) any step function accepts.
+pub const URVM_DT_MAX: f64 = 1e3;
+/// Largest number of steps of one `urvm_simulation_run` or
+/// `urvm_closed_loop_run` (from time 0 to `t_end`).
+pub const URVM_MAX_RUN_STEPS: u64 = 100_000_000;
+/// Largest `record_horizon / dt` of a simulation (steps recorded without
+/// allocating).
+pub const URVM_MAX_RECORD_STEPS: u64 = 10_000_000;
+
+const _: () = assert!(URVM_MAX_RUN_STEPS == crate::simulation::MAX_RUN_STEPS);
+
 /// Largest number of arm links of a model.
 pub const URVM_MAX_LINKS: usize = 32;
 /// Largest number of generalised coordinates, `3 + URVM_MAX_LINKS`.

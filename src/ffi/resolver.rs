@@ -4,8 +4,9 @@
 use std::ffi::{c_char, CStr};
 
 use super::args::{
-    check_dt, check_out, enum_value, read_array, read_into, read_str, read_versioned, write_out,
-    write_params_default, write_value, Versioned, VersionedOut,
+    check_dt, check_finite_out, check_out, enum_value, read_array, read_into, read_str,
+    read_versioned, struct_fields, write_out, write_params_default, write_value, Versioned,
+    VersionedOut,
 };
 use super::handles::{call_mut, call_ref, create, release, Handle, Header};
 use super::kinematics::{copy_model, UrvmModel};
@@ -112,6 +113,24 @@ pub struct UrvmResolverParams {
     /// `dexterous-strict`: width of the continuous switch (1/s), `> 0`.
     pub switch_width: f64,
 }
+
+struct_fields!(UrvmResolverParams {
+    struct_size,
+    scheme,
+    n_dof,
+    weighted,
+    winv,
+    lambda,
+    rho_bar,
+    kp,
+    ks,
+    station_mode,
+    station,
+    pinv_rtol,
+    damping_eps,
+    damping_max,
+    switch_width
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmResolverParams {
@@ -247,11 +266,25 @@ pub struct UrvmDiagnostics {
     pub es: [f64; 3],
     /// Smallest singular value of the normalised restricted secondary task, in
     /// [0, 1] (0: complete task conflict); `task-priority` and
-    /// `dexterous-strict` only, NaN otherwise.
+    /// `dexterous-strict` only, -1 (not applicable) for the other schemes.
     pub conflict: f64,
     /// Largest damping applied to the secondary task (`dexterous-strict`).
     pub damping: f64,
 }
+
+struct_fields!(UrvmDiagnostics {
+    struct_size,
+    rho,
+    sigma_min,
+    k,
+    gamma,
+    rho_dot,
+    end_effector,
+    ep,
+    es,
+    conflict,
+    damping
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDiagnostics {
@@ -270,9 +303,41 @@ impl From<&Diagnostics> for UrvmDiagnostics {
             end_effector: d.end_effector,
             ep: d.ep,
             es: d.es,
-            conflict: d.conflict,
+            // The crate's NaN "not applicable" becomes -1: every number a C
+            // call returns with URVM_STATUS_OK is finite.
+            conflict: if d.conflict.is_nan() {
+                -1.0
+            } else {
+                d.conflict
+            },
             damping: d.damping,
         }
+    }
+}
+
+impl UrvmDiagnostics {
+    /// Refuse diagnostics with a non-finite value (`URVM_STATUS_NUMERICAL`).
+    pub(crate) fn check_finite(&self) -> FfiResult<()> {
+        let Self {
+            struct_size: _,
+            rho,
+            sigma_min,
+            k,
+            gamma,
+            rho_dot,
+            end_effector,
+            ep,
+            es,
+            conflict,
+            damping,
+        } = *self;
+        check_finite_out(
+            "diagnostics",
+            &[rho, sigma_min, k, gamma, rho_dot, conflict, damping],
+        )?;
+        check_finite_out("diagnostics.end_effector", &end_effector)?;
+        check_finite_out("diagnostics.ep", &ep)?;
+        check_finite_out("diagnostics.es", &es)
     }
 }
 
@@ -282,8 +347,13 @@ impl From<&Diagnostics> for UrvmDiagnostics {
 pub struct UrvmResolver {
     header: Header,
     resolver: Resolver,
+    /// The measurement of the current call (scratch).
     q: Vec<f64>,
-    qd: Vec<f64>,
+    /// The joint reference `q_d` (state).
+    q_ref: Vec<f64>,
+    /// `q_d(t_k+1)` of the current call, committed on success (scratch).
+    q_next: Vec<f64>,
+    /// The joint-rate reference of the current call (scratch).
     qdot: Vec<f64>,
     has_reference: bool,
 }
@@ -373,7 +443,8 @@ pub unsafe extern "C" fn urvm_resolver_create(
                 header,
                 resolver: Resolver::new(m, p)?,
                 q: vec![0.0; n],
-                qd: vec![0.0; n],
+                q_ref: vec![0.0; n],
+                q_next: vec![0.0; n],
                 qdot: vec![0.0; n],
                 has_reference: false,
             })
@@ -444,20 +515,26 @@ pub(crate) unsafe fn read_command(
 ///
 /// Inputs: the measured state `q` (`q_len = n_dof`), the pilot command, i.e.
 /// the desired end-effector position `position` (m, world, `position_len = 2`)
-/// and velocity `velocity` (m/s, `velocity_len = 2`), the step `dt` (s, > 0)
-/// and `flags` (0 or `URVM_STEP_RESET_REFERENCE`).
+/// and velocity `velocity` (m/s, `velocity_len = 2`), the step `dt` (s, in
+/// `[URVM_DT_MIN, URVM_DT_MAX]`) and `flags` (0 or
+/// `URVM_STEP_RESET_REFERENCE`).
 ///
 /// The resolver runs the kinematic loop of Fig. 3 on its own joint reference
 /// `q_d`: on the first step after create/reset, or with
-/// `URVM_STEP_RESET_REFERENCE`, `q_d` is set to the measured `q` (otherwise the
-/// measurement is only checked). At `q_d(t_k)` it computes the joint-rate
-/// reference `qdot_d(t_k)` (Eqs. 16, 19, ... for the scheme), written to `qdot`
-/// (`qdot_len = n_dof`), then integrates `q_d(t_k+1) = q_d(t_k) + dt qdot_d`
-/// (explicit Euler), written to `qd` (`qd_len = n_dof`). `diagnostics` (may be
-/// NULL) receives what the step saw at `q_d(t_k)`.
+/// `URVM_STEP_RESET_REFERENCE`, `q_d(t_k)` is set to the measured `q`
+/// (otherwise the measurement is only checked). At `q_d(t_k)` it computes the
+/// joint-rate reference `qdot_d(t_k)` (Eqs. 16, 19, ... for the scheme),
+/// written to `qdot` (`qdot_len = n_dof`), then integrates
+/// `q_d(t_k+1) = q_d(t_k) + dt qdot_d(t_k)` (explicit Euler), written to
+/// `q_ref_next` (`q_ref_next_len = n_dof`): this call returns the **next**
+/// reference `q_d(t_k+1)`, where `urvm_control_loop_step` returns the current
+/// one `q_d(t_k)` (the one its `tau` tracks) in its `q_ref`. `diagnostics`
+/// (may be NULL) receives what the step saw at `q_d(t_k)`.
 ///
-/// If an argument is refused, nothing is written and the reference is
-/// unchanged. The same array may be passed as `q` and `qd` (in place).
+/// Transactional: if an argument is refused, or a computed value is not
+/// finite (`URVM_STATUS_NUMERICAL`), nothing is written and the resolver is
+/// exactly as before the call (its reference, its previous `rho` and station
+/// reference). The same array may be passed as `q` and `q_ref_next` (in place).
 ///
 /// # Safety
 /// `resolver` NULL or a resolver handle used by no other thread; arrays NULL or
@@ -475,10 +552,12 @@ pub unsafe extern "C" fn urvm_resolver_step(
     flags: u32,
     qdot: *mut f64,
     qdot_len: usize,
-    qd: *mut f64,
-    qd_len: usize,
+    q_ref_next: *mut f64,
+    q_ref_next_len: usize,
     diagnostics: *mut UrvmDiagnostics,
 ) -> UrvmStatus {
+    // SAFETY: the handle and the arrays are checked by `call_mut`, `read_*`
+    // and `check_out` before use; valid for their lengths by contract.
     unsafe {
         call_mut("urvm_resolver_step", resolver, "resolver", |r| {
             let n = r.q.len();
@@ -487,20 +566,32 @@ pub unsafe extern "C" fn urvm_resolver_step(
             check_dt("dt", dt)?;
             let reset = reset_requested(flags)?;
             check_out(qdot, qdot_len, n, "qdot")?;
-            check_out(qd, qd_len, n, "qd")?;
+            check_out(q_ref_next, q_ref_next_len, n, "q_ref_next")?;
             let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
-            if reset || !r.has_reference {
-                r.qd.copy_from_slice(&r.q);
-                r.has_reference = true;
+            // Everything below is computed into scratch; the resolver's state
+            // (its memory, q_ref, has_reference) changes only at the commit.
+            let start = if reset || !r.has_reference {
+                &r.q
+            } else {
+                &r.q_ref
+            };
+            let saved = r.resolver.memory();
+            let d = r.resolver.step(start, &cmd, dt, &mut r.qdot)?;
+            for ((x, &s), &v) in r.q_next.iter_mut().zip(start).zip(&r.qdot) {
+                *x = s + dt * v;
             }
-            r.resolver.begin_step(&r.qd, dt)?;
-            let d = r.resolver.rates(&r.qd, &cmd, &mut r.qdot)?;
-            for (x, v) in r.qd.iter_mut().zip(&r.qdot) {
-                *x += dt * v;
+            let d = UrvmDiagnostics::from(&d);
+            let checked = check_finite_out("joint reference q_d(t_k+1)", &r.q_next)
+                .and_then(|()| d.check_finite());
+            if let Err(e) = checked {
+                r.resolver.set_memory(saved);
+                return Err(e);
             }
+            r.q_ref.copy_from_slice(&r.q_next);
+            r.has_reference = true;
             write_out(qdot, &r.qdot);
-            write_out(qd, &r.qd);
-            diagnostics.write(UrvmDiagnostics::from(&d));
+            write_out(q_ref_next, &r.q_ref);
+            diagnostics.write(d);
             Ok(())
         })
     }
@@ -558,9 +649,10 @@ pub unsafe extern "C" fn urvm_resolver_rates(
             let cmd = read_command(position, position_len, velocity, velocity_len)?;
             check_out(qdot, qdot_len, n, "qdot")?;
             let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
-            let d = r.resolver.rates(&r.q, &cmd, &mut r.qdot)?;
+            let d = UrvmDiagnostics::from(&r.resolver.rates(&r.q, &cmd, &mut r.qdot)?);
+            d.check_finite()?;
             write_out(qdot, &r.qdot);
-            diagnostics.write(UrvmDiagnostics::from(&d));
+            diagnostics.write(d);
             Ok(())
         })
     }

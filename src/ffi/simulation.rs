@@ -3,13 +3,14 @@
 //! figures of merit.
 
 use super::args::{
-    check_dt, check_out, enum_value, read_into, read_versioned, write_optional_value, write_out,
-    write_params_default, write_value, Versioned, VersionedOut,
+    check_dt, check_finite_out, check_out, enum_value, read_into, read_versioned, struct_fields,
+    try_zeroed, write_optional_value, write_out, write_params_default, write_value, Versioned,
+    VersionedOut,
 };
 use super::handles::{call_mut, call_ref, create, release, with_ref, Handle, Header};
 use super::kinematics::{copy_model, UrvmModel};
 use super::resolver::{UrvmDiagnostics, UrvmResolverParams};
-use super::status::{call, FfiResult, UrvmStatus};
+use super::status::{call, FfiError, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
 use crate::error::{check_finite, check_len, Error};
 use crate::resolver::Resolver;
@@ -57,21 +58,29 @@ pub unsafe extern "C" fn urvm_trajectory_create(
 ) -> UrvmStatus {
     call("urvm_trajectory_create", || unsafe {
         create(trajectory_out, "trajectory_out", |header| {
+            // Every length is checked before anything is allocated, and the
+            // allocations are fallible: no length aborts the process.
             let expected = durations_len
                 .checked_add(1)
                 .and_then(|w| w.checked_mul(2))
                 .ok_or_else(|| Error::invalid("durations_len", "too large"))?;
-            let mut w = vec![0.0; expected];
+            check_len("waypoints", expected, waypoints_len)?;
+            let mut w = try_zeroed("waypoints_len", expected)?;
             read_into(&mut w, waypoints, waypoints_len, "waypoints")?;
-            let mut d = vec![0.0; durations_len];
+            let mut d = try_zeroed("durations_len", durations_len)?;
             if durations_len > 0 {
                 read_into(&mut d, durations, durations_len, "durations")?;
             }
             let pts: Vec<[f64; 2]> = w.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-            Ok(UrvmTrajectory {
-                header,
-                traj: Trajectory::new(&pts, &d)?,
-            })
+            let traj = Trajectory::new(&pts, &d)?;
+            if !traj.duration().is_finite() {
+                return Err(Error::invalid(
+                    "durations",
+                    "their sum overflows (the total duration is not finite)",
+                )
+                .into());
+            }
+            Ok(UrvmTrajectory { header, traj })
         })
     })
 }
@@ -138,6 +147,9 @@ pub unsafe extern "C" fn urvm_trajectory_sample(
             check_out(velocity, velocity_len, 2, "velocity")?;
             check_out(acceleration, acceleration_len, 2, "acceleration")?;
             let s = tr.traj.sample(t);
+            check_finite_out("position", &s.position)?;
+            check_finite_out("velocity", &s.velocity)?;
+            check_finite_out("acceleration", &s.acceleration)?;
             write_out(position, &s.position);
             write_out(velocity, &s.velocity);
             write_out(acceleration, &s.acceleration);
@@ -206,14 +218,21 @@ pub(crate) fn steps_until(t_end: f64, dt: f64, steps: u64, time: f64) -> FfiResu
     if target > MAX_RUN_STEPS as f64 {
         return Err(Error::invalid(
             "t_end",
-            format!("{t_end} s is more than the {MAX_RUN_STEPS} steps a run may take"),
+            format!(
+                "{} s is more than the {MAX_RUN_STEPS} steps a run may take",
+                crate::error::Num(t_end)
+            ),
         )
         .into());
     }
     if target < steps as f64 {
         return Err(Error::invalid(
             "t_end",
-            format!("must not be before the current time {time} s, got {t_end}"),
+            format!(
+                "must not be before the current time {} s, got {}",
+                crate::error::Num(time),
+                crate::error::Num(t_end)
+            ),
         )
         .into());
     }
@@ -239,6 +258,15 @@ pub struct UrvmSimulationParams {
     /// Initial state; default the paper's `[0, 0, 0, pi/3, -pi/3, pi/3]`.
     pub q0: [f64; URVM_MAX_DOF],
 }
+
+struct_fields!(UrvmSimulationParams {
+    struct_size,
+    integrator,
+    n_dof,
+    dt,
+    record_horizon,
+    q0
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmSimulationParams {
@@ -291,6 +319,22 @@ pub struct UrvmSummary {
     pub gamma_k_variation: f64,
 }
 
+struct_fields!(UrvmSummary {
+    struct_size,
+    duration,
+    min_rho,
+    min_rho_time,
+    final_rho,
+    max_ee_error,
+    final_vehicle_displacement,
+    max_vehicle_displacement,
+    vehicle_displacement_1s,
+    max_abs_yaw,
+    max_arm_speed,
+    max_qdot_jump,
+    gamma_k_variation
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmSummary {
     const NAME: &'static str = "UrvmSummary";
@@ -325,6 +369,7 @@ pub struct UrvmSimulation {
     traj: Trajectory,
     history: History,
     q_before: Vec<f64>,
+    qdot_before: Vec<f64>,
     steps: u64,
     reserve_rows: usize,
 }
@@ -344,10 +389,33 @@ impl UrvmSimulation {
         h
     }
 
+    /// One step, transactional: if it fails, or leaves a non-finite state or
+    /// rate (`URVM_STATUS_NUMERICAL`), the loop is put back as it was (state,
+    /// rates, step counter, resolver memory) and nothing is recorded.
     fn step(&mut self) -> FfiResult<StepInfo> {
         self.q_before.copy_from_slice(self.sim.state());
+        self.qdot_before.copy_from_slice(self.sim.qdot());
+        let (index, memory) = (self.sim.step_index(), self.sim.resolver().memory());
         let traj = &self.traj;
-        let info = self.sim.step_with(|t| traj.sample(t))?;
+        let out = self
+            .sim
+            .step_with(|t| traj.sample(t))
+            .map_err(FfiError::from)
+            .and_then(|info| {
+                check_finite_out("state", self.sim.state())?;
+                check_finite_out("joint rates", self.sim.qdot())?;
+                UrvmDiagnostics::from(&info.diagnostics).check_finite()?;
+                Ok(info)
+            });
+        let info = match out {
+            Ok(info) => info,
+            Err(e) => {
+                self.sim
+                    .restore_state(&self.q_before, &self.qdot_before, index)?;
+                self.sim.resolver_mut().set_memory(memory);
+                return Err(e);
+            }
+        };
         self.history.push(&info, &self.q_before, self.sim.qdot());
         self.steps += 1;
         Ok(info)
@@ -437,6 +505,7 @@ pub unsafe extern "C" fn urvm_simulation_create(
                 sim,
                 traj,
                 q_before: vec![0.0; n],
+                qdot_before: vec![0.0; n],
                 steps: 0,
                 reserve_rows,
             };

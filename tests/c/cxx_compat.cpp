@@ -26,6 +26,12 @@ int main() {
     std::fprintf(stderr, "%s: %s\n", urvm_status_name(s), urvm_last_error_message());
     return 1;
   }
+  // UrvmStatus_ALL compiles in C++ and names every status in value order.
+  static const UrvmStatus all[] = UrvmStatus_ALL;
+  for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)
+    if (static_cast<size_t>(all[i]) != i || std::strcmp(urvm_status_name(all[i]), "URVM_STATUS_UNKNOWN") == 0)
+      return 1;
+  if (sizeof all / sizeof all[0] != 11) return 1;
   UrvmScheme scheme = URVM_SCHEME_DEXTEROUS;
   const char *name = nullptr;
   if (urvm_scheme_name(scheme, &name) != URVM_STATUS_OK || std::strcmp(name, "dexterous") != 0)
