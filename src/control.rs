@@ -229,6 +229,12 @@ impl ComputedTorque {
             self.accel[i] =
                 qdd_d[i] + self.kv[i] * (qd_d[i] - qd[i]) + self.kc[i] * (q_d[i] - q[i]);
         }
+        if !self.accel.iter().all(|a| a.is_finite()) {
+            // Finite inputs whose tracking errors overflow: a computed value.
+            return Err(Error::Numerical {
+                what: "the commanded acceleration is not finite".into(),
+            });
+        }
         self.estimate.inverse_dynamics_with(
             pose,
             q,

@@ -337,9 +337,20 @@ pub unsafe extern "C" fn urvm_dynamics_params_default(
     call("urvm_dynamics_params_default", || unsafe {
         let out = VersionedOut::new(params, "params")?;
         let m = copy_model(model)?;
-        out.write(UrvmDynamicsParams::from_params(&DynamicsParams::for_model(
-            &m,
-        )));
+        let p = DynamicsParams::for_model(&m);
+        // The defaults scale with the link lengths (a link's inertia is
+        // m l^2 / 12): a huge geometry must not return infinities.
+        let finite = p
+            .links
+            .iter()
+            .all(|l| l.mass.is_finite() && l.inertia.is_finite() && l.displaced_volume.is_finite());
+        if !finite {
+            return Err(crate::Error::Numerical {
+                what: "the default link parameters of this geometry overflow".into(),
+            }
+            .into());
+        }
+        out.write(UrvmDynamicsParams::from_params(&p));
         Ok(())
     })
 }

@@ -27,6 +27,10 @@ target_link_libraries(urvm_harness PRIVATE urvm::urvm Threads::Threads m)
 add_executable(urvm_readme_example readme_example.c)
 target_link_libraries(urvm_readme_example PRIVATE urvm::urvm)
 
+add_executable(urvm_hardening hardening.c)
+target_compile_options(urvm_hardening PRIVATE -Wno-missing-field-initializers)
+target_link_libraries(urvm_hardening PRIVATE urvm::urvm m)
+
 add_executable(urvm_cxx_compat cxx_compat.cpp)
 target_link_libraries(urvm_cxx_compat PRIVATE urvm::urvm)
 
@@ -34,3 +38,4 @@ enable_testing()
 add_test(NAME harness COMMAND urvm_harness --cli "${URVM_CLI}")
 add_test(NAME readme_example COMMAND urvm_readme_example)
 add_test(NAME cxx_compat COMMAND urvm_cxx_compat)
+add_test(NAME hardening COMMAND urvm_hardening)

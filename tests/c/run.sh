@@ -20,4 +20,5 @@ bash cmake/install.sh "$build/prefix" >/dev/null
 vg=(valgrind --quiet --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible)
 "${vg[@]}" "$build/harness/urvm_harness" --cli "$root/target/release/urvm" --dt 0.01
 "${vg[@]}" "$build/harness/urvm_readme_example" >/dev/null
-echo "valgrind: harness and README example clean (no errors, no leaks)"
+"${vg[@]}" "$build/harness/urvm_hardening" >/dev/null
+echo "valgrind: harness, README example and hardening cases clean (no errors, no leaks)"
