@@ -31,6 +31,10 @@ add_executable(urvm_hardening hardening.c)
 target_compile_options(urvm_hardening PRIVATE -Wno-missing-field-initializers)
 target_link_libraries(urvm_hardening PRIVATE urvm::urvm m)
 
+add_executable(urvm_fuzz fuzz.c)
+target_compile_options(urvm_fuzz PRIVATE -Wno-missing-field-initializers)
+target_link_libraries(urvm_fuzz PRIVATE urvm::urvm m)
+
 add_executable(urvm_cxx_compat cxx_compat.cpp)
 target_link_libraries(urvm_cxx_compat PRIVATE urvm::urvm)
 
@@ -39,3 +43,4 @@ add_test(NAME harness COMMAND urvm_harness --cli "${URVM_CLI}")
 add_test(NAME readme_example COMMAND urvm_readme_example)
 add_test(NAME cxx_compat COMMAND urvm_cxx_compat)
 add_test(NAME hardening COMMAND urvm_hardening)
+add_test(NAME fuzz COMMAND urvm_fuzz --calls 100000 --seed 12)

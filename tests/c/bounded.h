@@ -4,7 +4,9 @@
 #ifndef URVM_HARNESS_BOUNDED_H
 #define URVM_HARNESS_BOUNDED_H
 
+#ifndef _POSIX_C_SOURCE
 #define _POSIX_C_SOURCE 200809L
+#endif
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
