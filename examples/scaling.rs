@@ -16,11 +16,11 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use urvm::cli::CaseStudy;
 use urvm::dynamics::{Disturbances, DynamicsParams, UrvmDynamics};
 use urvm::jacobian::Kinematics;
 use urvm::mobility::{mobility_gradient, mobility_gradient_reference, MobilityWorkspace};
 use urvm::trajectory::TaskSample;
+use urvm::CaseStudy;
 use urvm::{Resolver, ResolverParams, Scheme, UrvmModel};
 
 /// Median ns per call of `f` over the states, in batches of 64 calls, 7 passes.
@@ -50,6 +50,8 @@ fn main() {
         let model = UrvmModel::new(1.0, &vec![1.0; n]).unwrap();
         let nd = model.n_dof();
         let h = CaseStudy {
+            // The states of Eq. 19 as printed (the old default scheme).
+            scheme: Scheme::Dexterous,
             model: model.clone(),
             ..CaseStudy::default()
         }
