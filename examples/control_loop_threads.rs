@@ -112,10 +112,7 @@ fn rate(loops: &[usize], q0: [f64; 6], threads: usize, steps: usize, lock: bool)
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let steps: usize = args
-        .iter()
-        .find_map(|a| a.parse().ok())
-        .unwrap_or(200_000);
+    let steps: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(200_000);
     let emulate = args.iter().any(|a| a == "--emulate-registry-lock");
     // SAFETY: as in make_loop.
     let (model, q0) = unsafe {
@@ -139,7 +136,11 @@ fn main() {
         "urvm_control_loop_step, {steps} steps per thread, best of 5 ({} CPUs available)",
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    println!("  1 thread : {:>10.0} steps/s ({:.2} us/step)", one, 1e6 / one);
+    println!(
+        "  1 thread : {:>10.0} steps/s ({:.2} us/step)",
+        one,
+        1e6 / one
+    );
     println!(
         "  2 threads: {:>10.0} steps/s in all, scaling {:.2}x",
         two,

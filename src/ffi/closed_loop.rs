@@ -5,8 +5,8 @@
 //! `src/closed_loop.rs` for the reference interpolation and control timing.
 
 use super::args::{
-    check_dt, check_out, enum_value, read_versioned, struct_fields, write_optional_value,
-    write_out, write_params_default, Versioned, VersionedOut,
+    check_dt, check_finite_out, check_out, enum_value, read_versioned, struct_fields,
+    write_optional_value, write_out, write_params_default, Versioned, VersionedOut,
 };
 use super::control::UrvmControllerParams;
 use super::dynamics::{read_disturbances, UrvmDisturbances, UrvmDynamicsParams};
@@ -16,7 +16,7 @@ use super::resolver::{UrvmDiagnostics, UrvmResolverParams};
 use super::simulation::{
     copy_trajectory, integrator_of, integrator_value, paper_q0, steps_until, UrvmTrajectory,
 };
-use super::status::{call, FfiResult, UrvmStatus};
+use super::status::{call, FfiError, FfiResult, UrvmStatus};
 use super::URVM_MAX_DOF;
 use crate::closed_loop::{
     ClosedLoop, ClosedLoopConfig, ControlTiming, DynamicSummary, ReferenceSource,
@@ -222,6 +222,73 @@ pub struct UrvmClosedLoop {
     header: Header,
     sim: ClosedLoop,
     steps: u64,
+    /// The time at which a step failed or produced a non-finite value: the
+    /// simulation cannot go on from there (module docs of `urvm_closed_loop_step`).
+    diverged: Option<f64>,
+}
+
+impl UrvmClosedLoop {
+    /// Refuse any use of a diverged simulation but its reset.
+    fn check_not_diverged(&self) -> FfiResult<()> {
+        match self.diverged {
+            None => Ok(()),
+            Some(t) => Err(crate::Error::Numerical {
+                what: format!(
+                    "the simulation diverged at t = {} s (a step failed or overflowed); reset it",
+                    crate::error::Num(t)
+                ),
+            }
+            .into()),
+        }
+    }
+
+    /// One step, with every computed output checked finite. The plant, the
+    /// controller and the summary cannot be put back after a failed step
+    /// without a copy (which a step must not allocate), so a failure latches
+    /// the simulation as diverged instead: this step and every later call
+    /// but reset and free return `URVM_STATUS_NUMERICAL`, and no number the
+    /// diverged step computed is ever returned.
+    fn step(&mut self) -> FfiResult<UrvmClosedLoopReport> {
+        self.check_not_diverged()?;
+        let t = self.sim.time();
+        let out = self.sim.step().map_err(|e| match e {
+            // Every input was checked at create: a non-finite value met
+            // within a step is a computed one.
+            crate::Error::NonFinite { what } => crate::Error::Numerical {
+                what: format!("{what} is not finite"),
+            },
+            e => e,
+        });
+        let checked = out.map_err(FfiError::from).and_then(|st| {
+            let mut resolver = UrvmDiagnostics::from(&st.kinematic.diagnostics);
+            resolver.struct_size = std::mem::size_of::<UrvmDiagnostics>() as u32;
+            resolver.check_finite()?;
+            check_finite_out("report", &[st.ee_error, st.joint_error, st.power])?;
+            check_finite_out("plant state q", self.sim.plant().q())?;
+            check_finite_out("plant state q'", self.sim.plant().qd())?;
+            check_finite_out("actuator command tau", self.sim.tau())?;
+            Ok(UrvmClosedLoopReport {
+                struct_size: 0,
+                n_saturated: st.saturation.count(),
+                saturated: st.saturation.bits(),
+                time: st.kinematic.time,
+                ee_error: st.ee_error,
+                joint_error: st.joint_error,
+                power: st.power,
+                resolver,
+            })
+        });
+        match checked {
+            Ok(r) => {
+                self.steps += 1;
+                Ok(r)
+            }
+            Err(e) => {
+                self.diverged = Some(t);
+                Err(e)
+            }
+        }
+    }
 }
 
 impl Handle for UrvmClosedLoop {
@@ -302,6 +369,7 @@ pub unsafe extern "C" fn urvm_closed_loop_create(
                 header,
                 sim: ClosedLoop::new(resolver, traj, &p.q0[..n], config)?,
                 steps: 0,
+                diverged: None,
             })
         })
     })
@@ -326,6 +394,7 @@ pub unsafe extern "C" fn urvm_closed_loop_reset(closed_loop: *mut UrvmClosedLoop
         call_mut("urvm_closed_loop_reset", closed_loop, "closed_loop", |c| {
             c.sim.reset()?;
             c.steps = 0;
+            c.diverged = None;
             Ok(())
         })
     }
@@ -345,20 +414,8 @@ pub unsafe extern "C" fn urvm_closed_loop_step(
     unsafe {
         call_mut("urvm_closed_loop_step", closed_loop, "closed_loop", |c| {
             let report = VersionedOut::optional(report, "report")?;
-            let st = c.sim.step()?;
-            c.steps += 1;
-            let mut resolver = UrvmDiagnostics::from(&st.kinematic.diagnostics);
-            resolver.struct_size = std::mem::size_of::<UrvmDiagnostics>() as u32;
-            report.write(UrvmClosedLoopReport {
-                struct_size: 0,
-                n_saturated: st.saturation.count(),
-                saturated: st.saturation.bits(),
-                time: st.kinematic.time,
-                ee_error: st.ee_error,
-                joint_error: st.joint_error,
-                power: st.power,
-                resolver,
-            });
+            let r = c.step()?;
+            report.write(r);
             Ok(())
         })
     }
@@ -376,9 +433,9 @@ pub unsafe extern "C" fn urvm_closed_loop_run(
 ) -> UrvmStatus {
     unsafe {
         call_mut("urvm_closed_loop_run", closed_loop, "closed_loop", |c| {
+            c.check_not_diverged()?;
             for _ in 0..steps_until(t_end, c.sim.config().dt, c.steps, c.sim.time())? {
-                c.sim.step()?;
-                c.steps += 1;
+                c.step()?;
             }
             Ok(())
         })
@@ -407,6 +464,7 @@ pub unsafe extern "C" fn urvm_closed_loop_get_state(
             closed_loop,
             "closed_loop",
             |c| {
+                c.check_not_diverged()?;
                 let n = c.sim.tau().len();
                 check_out(q, q_len, n, "q")?;
                 check_out(qd, qd_len, n, "qd")?;
@@ -438,6 +496,7 @@ pub unsafe extern "C" fn urvm_closed_loop_summary(
             closed_loop,
             "closed_loop",
             |c| {
+                c.check_not_diverged()?;
                 let out = VersionedOut::new(summary, "summary")?;
                 out.write(UrvmDynamicSummary::from(&c.sim.summary()));
                 Ok(())

@@ -419,7 +419,7 @@ static void fuzz_stateless(World *w) {
         size_t n = 0;
         BEGIN("urvm_model_n_dof");
         end_call(urvm_model_n_dof(m, &n));
-        double qq[URVM_MAX_DOF];
+        double qq[URVM_MAX_DOF] = {0};
         BEGIN("urvm_model_initial_state");
         s = end_call(urvm_model_initial_state(m, qq, length(n)));
         check_finite(s, qq, n, "q0");

@@ -21,4 +21,7 @@ vg=(valgrind --quiet --error-exitcode=1 --leak-check=full --errors-for-leak-kind
 "${vg[@]}" "$build/harness/urvm_harness" --cli "$root/target/release/urvm" --dt 0.01
 "${vg[@]}" "$build/harness/urvm_readme_example" >/dev/null
 "${vg[@]}" "$build/harness/urvm_hardening" >/dev/null
-echo "valgrind: harness, README example and hardening cases clean (no errors, no leaks)"
+# The fuzz under valgrind: another seed, fewer calls (its batches are forked
+# children, each checked by valgrind on its own).
+"${vg[@]}" "$build/harness/urvm_fuzz" --calls 20000 --batch 2000 --seed 7
+echo "valgrind: harness, README example, hardening cases and fuzz clean (no errors, no leaks)"
