@@ -514,12 +514,12 @@ fn singular_gradient(kin: &Kinematics, ja: &Matrix5xX<f64>, grad: &mut [f64]) {
     for (i, g) in grad.iter_mut().enumerate() {
         let mut total = 0.0;
         for k in 0..rows {
-            let mut prod = 1.0;
-            for j in 0..rows {
-                if j != k {
-                    prod *= sv[j];
-                }
-            }
+            let prod: f64 = sv
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != k)
+                .map(|(_, s)| s)
+                .product();
             if prod == 0.0 {
                 continue;
             }

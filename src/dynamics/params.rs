@@ -662,7 +662,9 @@ fn check_added_mass(a: &[[f64; 3]; 3]) -> Result<()> {
     let tol = 1e-9 * scale.max(f64::MIN_POSITIVE);
     for (i, row) in a.iter().enumerate() {
         for (j, &aij) in row.iter().enumerate().take(i) {
-            if !((0.5 * aij - 0.5 * a[j][i]).abs() <= 0.5 * tol) {
+            // Written so that a NaN (never below the tolerance) fails too.
+            let within = (0.5 * aij - 0.5 * a[j][i]).abs() <= 0.5 * tol;
+            if !within {
                 return Err(Error::invalid(
                     NAME,
                     format!(
@@ -686,7 +688,9 @@ fn check_added_mass(a: &[[f64; 3]; 3]) -> Result<()> {
         f64::INFINITY,
         |lo, &l| if l < lo || l.is_nan() { l } else { lo },
     );
-    if !(min_eig >= -1e-9) {
+    // A NaN eigenvalue is no number >= -1e-9: it fails.
+    let semi_definite = min_eig >= -1e-9;
+    if !semi_definite {
         return Err(Error::invalid(
             NAME,
             format!(

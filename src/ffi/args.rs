@@ -52,6 +52,8 @@ pub(crate) unsafe fn read_array<const N: usize>(
     what: &'static str,
 ) -> FfiResult<[f64; N]> {
     let mut a = [0.0; N];
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { read_into(&mut a, ptr, len, what)? };
     Ok(a)
 }
@@ -100,6 +102,8 @@ pub(crate) unsafe fn write_optional_value<T>(
     if ptr.is_null() {
         return Ok(());
     }
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { write_value(ptr, what, value) }
 }
 
@@ -228,6 +232,8 @@ pub(crate) unsafe fn read_versioned<T: Versioned>(
     what: &'static str,
     defaults: T,
 ) -> FfiResult<T> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     let n = unsafe { struct_size(ptr, what)? };
     let mut out = defaults;
     // SAFETY: n <= size_of::<T>() and the caller's struct has n bytes; T is
@@ -250,6 +256,8 @@ impl<T: Versioned> VersionedOut<T> {
     /// # Safety
     /// `ptr` must be NULL or valid for reading a `u32`.
     pub(crate) unsafe fn new(ptr: *mut T, what: &'static str) -> FfiResult<Self> {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         let size = unsafe { struct_size(ptr as *const T, what)? };
         Ok(VersionedOut { ptr, size })
     }
@@ -263,6 +271,8 @@ impl<T: Versioned> VersionedOut<T> {
         if ptr.is_null() {
             Ok(VersionedOut { ptr, size: 0 })
         } else {
+            // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+            // section requires.
             unsafe { Self::new(ptr, what) }
         }
     }
@@ -313,8 +323,12 @@ pub(crate) unsafe fn write_params_default<T: Versioned>(
     n_links: usize,
     defaults: impl FnOnce(usize) -> FfiResult<T>,
 ) -> FfiResult<()> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     let out = unsafe { VersionedOut::new(params, "params")? };
     check_n_links(n_links)?;
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { out.write(defaults(n_links)?) };
     Ok(())
 }
@@ -406,7 +420,9 @@ mod tests {
             struct_size: size_of::<Probe>() as u32,
             x: 0.0,
         };
+        // SAFETY: test: pointers to this test's own locals (or NULL, which the callee refuses).
         let out = unsafe { VersionedOut::new(&mut p, "p") }.unwrap();
+        // SAFETY: test: pointers to this test's own locals (or NULL, which the callee refuses).
         unsafe {
             out.write(Probe {
                 struct_size: 0,
@@ -414,17 +430,23 @@ mod tests {
             })
         };
         assert_eq!((p.struct_size as usize, p.x), (size_of::<Probe>(), 2.5));
+        // SAFETY: test: pointers to this test's own locals (or NULL, which the callee refuses).
         let none = unsafe { VersionedOut::<Probe>::optional(std::ptr::null_mut(), "p") };
+        // SAFETY: test: pointers to this test's own locals (or NULL, which the callee refuses).
         unsafe { none.unwrap().write(Probe::default()) };
         let mut bad = Probe {
             struct_size: 3,
             x: 1.0,
         };
         assert!(matches!(
+            // SAFETY: test: pointers to this test's own locals (or NULL, which the callee
+            // refuses).
             unsafe { VersionedOut::optional(&mut bad, "p") },
             Err(FfiError::Version { got: 3, .. })
         ));
         assert_eq!(
+            // SAFETY: test: pointers to this test's own locals (or NULL, which the callee
+            // refuses).
             unsafe { VersionedOut::<Probe>::new(std::ptr::null_mut(), "p") }.err(),
             Some(FfiError::Null("p"))
         );

@@ -308,6 +308,8 @@ pub unsafe extern "C" fn urvm_closed_loop_params_default(
     params: *mut UrvmClosedLoopParams,
     n_links: usize,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_closed_loop_params_default", || unsafe {
         write_params_default(params, n_links, UrvmClosedLoopParams::paper)
     })
@@ -331,6 +333,8 @@ pub unsafe extern "C" fn urvm_closed_loop_create(
     params: *const UrvmClosedLoopParams,
     closed_loop_out: *mut *mut UrvmClosedLoop,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_closed_loop_create", || unsafe {
         create(closed_loop_out, "closed_loop_out", |header| {
             let m = copy_model(model)?;
@@ -381,6 +385,8 @@ pub unsafe extern "C" fn urvm_closed_loop_create(
 /// `closed_loop` NULL or a pointer from `urvm_closed_loop_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_closed_loop_free(closed_loop: *mut UrvmClosedLoop) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_closed_loop_free", || unsafe { release(closed_loop) })
 }
 
@@ -390,6 +396,9 @@ pub unsafe extern "C" fn urvm_closed_loop_free(closed_loop: *mut UrvmClosedLoop)
 /// `closed_loop` NULL or a closed-loop handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_closed_loop_reset(closed_loop: *mut UrvmClosedLoop) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_closed_loop_reset", closed_loop, "closed_loop", |c| {
             c.sim.reset()?;
@@ -411,6 +420,9 @@ pub unsafe extern "C" fn urvm_closed_loop_step(
     closed_loop: *mut UrvmClosedLoop,
     report: *mut UrvmClosedLoopReport,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_closed_loop_step", closed_loop, "closed_loop", |c| {
             let report = VersionedOut::optional(report, "report")?;
@@ -431,6 +443,9 @@ pub unsafe extern "C" fn urvm_closed_loop_run(
     closed_loop: *mut UrvmClosedLoop,
     t_end: f64,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_closed_loop_run", closed_loop, "closed_loop", |c| {
             c.check_not_diverged()?;
@@ -458,6 +473,9 @@ pub unsafe extern "C" fn urvm_closed_loop_get_state(
     tau: *mut f64,
     tau_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref(
             "urvm_closed_loop_get_state",
@@ -490,6 +508,9 @@ pub unsafe extern "C" fn urvm_closed_loop_summary(
     closed_loop: *const UrvmClosedLoop,
     summary: *mut UrvmDynamicSummary,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref(
             "urvm_closed_loop_summary",
@@ -514,6 +535,9 @@ pub unsafe extern "C" fn urvm_closed_loop_set_disturbances(
     closed_loop: *mut UrvmClosedLoop,
     disturbances: *const UrvmDisturbances,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(
             "urvm_closed_loop_set_disturbances",

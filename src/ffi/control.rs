@@ -95,6 +95,8 @@ impl UrvmControllerParams {
         what: &'static str,
         n: usize,
     ) -> FfiResult<ComputedTorqueConfig> {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_versioned(ptr, what, Self::defaults(n))? }.to_config(n)
     }
 
@@ -220,6 +222,8 @@ pub unsafe extern "C" fn urvm_controller_params_default(
     params: *mut UrvmControllerParams,
     n_links: usize,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_controller_params_default", || unsafe {
         write_params_default(params, n_links, |n_links| {
             Ok(UrvmControllerParams::defaults(n_links + 3))
@@ -240,6 +244,8 @@ pub unsafe extern "C" fn urvm_controller_create(
     params: *const UrvmControllerParams,
     controller_out: *mut *mut UrvmController,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_controller_create", || unsafe {
         create(controller_out, "controller_out", |header| {
             let m = copy_model(model)?;
@@ -266,6 +272,8 @@ pub unsafe extern "C" fn urvm_controller_create(
 /// `controller` NULL or a pointer from `urvm_controller_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_controller_free(controller: *mut UrvmController) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_controller_free", || unsafe { release(controller) })
 }
 
@@ -279,6 +287,9 @@ pub unsafe extern "C" fn urvm_controller_set_disturbance_estimate(
     controller: *mut UrvmController,
     disturbances: *const UrvmDisturbances,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(
             "urvm_controller_set_disturbance_estimate",
@@ -321,6 +332,9 @@ pub unsafe extern "C" fn urvm_controller_step(
     tau_len: usize,
     report: *mut UrvmControlReport,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_controller_step", controller, "controller", |c| {
             let n = c.q.len();
@@ -379,6 +393,8 @@ pub unsafe extern "C" fn urvm_control_loop_create(
     controller_params: *const UrvmControllerParams,
     control_loop_out: *mut *mut UrvmControlLoop,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_control_loop_create", || unsafe {
         create(control_loop_out, "control_loop_out", |header| {
             let m = copy_model(model)?;
@@ -404,6 +420,8 @@ pub unsafe extern "C" fn urvm_control_loop_create(
 /// `control_loop` NULL or a pointer from `urvm_control_loop_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_control_loop_free(control_loop: *mut UrvmControlLoop) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_control_loop_free", || unsafe {
         release(control_loop)
     })
@@ -416,6 +434,9 @@ pub unsafe extern "C" fn urvm_control_loop_free(control_loop: *mut UrvmControlLo
 /// `control_loop` NULL or a control-loop handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_control_loop_reset(control_loop: *mut UrvmControlLoop) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(
             "urvm_control_loop_reset",
@@ -476,6 +497,9 @@ pub unsafe extern "C" fn urvm_control_loop_step(
     diagnostics: *mut UrvmDiagnostics,
     report: *mut UrvmControlReport,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(
             "urvm_control_loop_step",

@@ -228,6 +228,8 @@ impl UrvmDynamicsParams {
         model: &crate::UrvmModel,
     ) -> FfiResult<DynamicsParams> {
         let defaults = Self::from_params(&DynamicsParams::for_model(model));
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_versioned(ptr, what, defaults)? }.to_params(model)
     }
 
@@ -293,6 +295,8 @@ pub(crate) unsafe fn read_disturbances(p: *const UrvmDisturbances) -> FfiResult<
     if p.is_null() {
         return Ok(Disturbances::NONE);
     }
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     let d = unsafe { read_versioned(p, "disturbances", UrvmDisturbances::default())? };
     crate::error::check_finite("disturbances.current", &d.current)?;
     crate::error::check_finite("disturbances.vehicle_wrench", &d.vehicle_wrench)?;
@@ -334,6 +338,8 @@ pub unsafe extern "C" fn urvm_dynamics_params_default(
     params: *mut UrvmDynamicsParams,
     model: *const UrvmModel,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_dynamics_params_default", || unsafe {
         let out = VersionedOut::new(params, "params")?;
         let m = copy_model(model)?;
@@ -411,6 +417,8 @@ pub unsafe extern "C" fn urvm_dynamics_create(
     params: *const UrvmDynamicsParams,
     dynamics_out: *mut *mut UrvmDynamics,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_dynamics_create", || unsafe {
         create(dynamics_out, "dynamics_out", |header| {
             let m = copy_model(model)?;
@@ -437,6 +445,8 @@ pub unsafe extern "C" fn urvm_dynamics_create(
 /// `dynamics` NULL or a pointer from `urvm_dynamics_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_dynamics_free(dynamics: *mut UrvmDynamics) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_dynamics_free", || unsafe { release(dynamics) })
 }
 
@@ -446,6 +456,8 @@ impl UrvmDynamics {
     }
 
     unsafe fn read_q(&mut self, q: *const f64, q_len: usize) -> FfiResult<()> {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_into(&mut self.q, q, q_len, "q") }
     }
 
@@ -456,6 +468,8 @@ impl UrvmDynamics {
         qd: *const f64,
         qd_len: usize,
     ) -> FfiResult<()> {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe {
             read_into(&mut self.q, q, q_len, "q")?;
             read_into(&mut self.qd, qd, qd_len, "qd")
@@ -501,6 +515,8 @@ impl UrvmDynamics {
 }
 
 unsafe fn read_current(current: *const f64, current_len: usize) -> FfiResult<[f64; 2]> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { read_array::<2>(current, current_len, "current") }
 }
 
@@ -520,6 +536,9 @@ unsafe fn velocity_forces(
     [(q, q_len), (qd, qd_len), (current, current_len)]: [(*const f64, usize); 3],
     (out, out_len): (*mut f64, usize),
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(function, dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -550,6 +569,9 @@ unsafe fn state_map(
     disturbances: *const UrvmDisturbances,
     (out, out_len, out_what): (*mut f64, usize, &'static str),
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(function, dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -576,6 +598,9 @@ pub unsafe extern "C" fn urvm_dynamics_mass_matrix(
     m: *mut f64,
     m_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_mass_matrix", dynamics, "dynamics", |d| {
             d.read_q(q, q_len)?;
@@ -601,6 +626,9 @@ pub unsafe extern "C" fn urvm_dynamics_coriolis_matrix(
     c: *mut f64,
     c_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_coriolis_matrix", dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -630,6 +658,9 @@ pub unsafe extern "C" fn urvm_dynamics_drag_matrix(
     d_out: *mut f64,
     d_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_drag_matrix", dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -654,6 +685,9 @@ pub unsafe extern "C" fn urvm_dynamics_gravity(
     g: *mut f64,
     g_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_gravity", dynamics, "dynamics", |d| {
             d.read_q(q, q_len)?;
@@ -679,13 +713,16 @@ pub unsafe extern "C" fn urvm_dynamics_coriolis_forces(
     out: *mut f64,
     out_len: usize,
 ) -> UrvmStatus {
-    velocity_forces(
-        "urvm_dynamics_coriolis_forces",
-        Dynamics::coriolis_forces,
-        dynamics,
-        [(q, q_len), (qd, qd_len), (current, current_len)],
-        (out, out_len),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        velocity_forces(
+            "urvm_dynamics_coriolis_forces",
+            Dynamics::coriolis_forces,
+            dynamics,
+            [(q, q_len), (qd, qd_len), (current, current_len)],
+            (out, out_len),
+        )
+    }
 }
 
 /// Drag forces `D(q, q' - w)(q' - w)` for the velocity relative to `current`
@@ -705,13 +742,16 @@ pub unsafe extern "C" fn urvm_dynamics_drag_forces(
     out: *mut f64,
     out_len: usize,
 ) -> UrvmStatus {
-    velocity_forces(
-        "urvm_dynamics_drag_forces",
-        Dynamics::drag_forces,
-        dynamics,
-        [(q, q_len), (qd, qd_len), (current, current_len)],
-        (out, out_len),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        velocity_forces(
+            "urvm_dynamics_drag_forces",
+            Dynamics::drag_forces,
+            dynamics,
+            [(q, q_len), (qd, qd_len), (current, current_len)],
+            (out, out_len),
+        )
+    }
 }
 
 /// Inverse dynamics (Eq. 21): the `tau` (`n_dof`) that produces `qdd` in the
@@ -732,15 +772,18 @@ pub unsafe extern "C" fn urvm_dynamics_inverse(
     tau: *mut f64,
     tau_len: usize,
 ) -> UrvmStatus {
-    state_map(
-        "urvm_dynamics_inverse",
-        Dynamics::inverse_dynamics,
-        dynamics,
-        [(q, q_len), (qd, qd_len)],
-        (qdd, qdd_len, "qdd"),
-        disturbances,
-        (tau, tau_len, "tau"),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        state_map(
+            "urvm_dynamics_inverse",
+            Dynamics::inverse_dynamics,
+            dynamics,
+            [(q, q_len), (qd, qd_len)],
+            (qdd, qdd_len, "qdd"),
+            disturbances,
+            (tau, tau_len, "tau"),
+        )
+    }
 }
 
 /// Forward dynamics (Eq. 21): `qdd = M^-1 (tau + Q_ext - C q' - D q' - G)`
@@ -762,13 +805,16 @@ pub unsafe extern "C" fn urvm_dynamics_forward(
     qdd: *mut f64,
     qdd_len: usize,
 ) -> UrvmStatus {
-    state_map(
-        "urvm_dynamics_forward",
-        Dynamics::forward_dynamics,
-        dynamics,
-        [(q, q_len), (qd, qd_len)],
-        (tau, tau_len, "tau"),
-        disturbances,
-        (qdd, qdd_len, "qdd"),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        state_map(
+            "urvm_dynamics_forward",
+            Dynamics::forward_dynamics,
+            dynamics,
+            [(q, q_len), (qd, qd_len)],
+            (tau, tau_len, "tau"),
+            disturbances,
+            (qdd, qdd_len, "qdd"),
+        )
+    }
 }

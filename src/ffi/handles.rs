@@ -419,6 +419,8 @@ mod tests {
 
     fn dummy(value: i32) -> *mut Dummy {
         let mut p = std::ptr::null_mut();
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         unsafe { create(&mut p, "out", |header| Ok(Dummy { header, value })) }.unwrap();
         p
     }
@@ -426,18 +428,30 @@ mod tests {
     #[test]
     fn a_panic_marks_the_handle_failed_and_free_still_works() {
         let p = dummy(3);
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         let r = unsafe { with_mut(p, "h", |h| Ok(h.value)) };
         assert_eq!(r, Ok(3));
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         let r: FfiResult<()> = unsafe { with_mut(p, "h", |_| panic!("injected")) };
         assert!(matches!(r, Err(FfiError::Panic(ref m)) if m.contains("injected")));
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         let r = unsafe { with_ref(p, "h", |h| Ok(h.value)) };
         assert_eq!(r, Err(FfiError::Failed("dummy")));
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert_eq!(unsafe { release(p) }, Ok(()));
         assert!(matches!(
+            // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+            // callee checks against the slab before any dereference.
             unsafe { release(p) },
             Err(FfiError::Handle { .. })
         ));
         assert!(matches!(
+            // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+            // callee checks against the slab before any dereference.
             unsafe { with_ref(p, "h", |h| Ok(h.value)) },
             Err(FfiError::Handle { .. })
         ));
@@ -445,11 +459,15 @@ mod tests {
 
     #[test]
     fn null_and_unknown_pointers_are_refused_without_dereferencing() {
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         let r = unsafe { with_ref(std::ptr::null::<Dummy>(), "h", |h| Ok(h.value)) };
         assert_eq!(r, Err(FfiError::Null("h")));
         // An address that maps to nothing: must be refused, not read.
         let bogus = 0x10 as *const Dummy;
         assert!(matches!(
+            // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+            // callee checks against the slab before any dereference.
             unsafe { with_ref(bogus, "h", |h| Ok(h.value)) },
             Err(FfiError::Handle { .. })
         ));
@@ -457,10 +475,16 @@ mod tests {
         let p = dummy(1);
         let inside = (p as usize + 1) as *const Dummy;
         assert!(matches!(
+            // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+            // callee checks against the slab before any dereference.
             unsafe { with_ref(inside, "h", |h| Ok(h.value)) },
             Err(FfiError::Handle { .. })
         ));
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert_eq!(unsafe { release(p) }, Ok(()));
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert_eq!(unsafe { release(std::ptr::null_mut::<Dummy>()) }, Ok(()));
     }
 
@@ -469,22 +493,36 @@ mod tests {
         let p = dummy(5);
         let as_other = p as *mut Other;
         assert_eq!(
+            // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+            // callee checks against the slab before any dereference.
             unsafe { with_ref(as_other, "h", |_| Ok(())) },
             Err(FfiError::Handle {
                 kind: "other",
                 why: "it is a handle of another kind"
             })
         );
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert!(unsafe { release(as_other) }.is_err());
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert_eq!(unsafe { with_ref(p, "h", |h| Ok(h.value)) }, Ok(5));
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert_eq!(unsafe { release(p) }, Ok(()));
         // The freed slot goes to the back of the quarantine: the next handle
         // does not get it (other tests may free handles meanwhile, so only the
         // next one is certain), and the stale pointer stays refused.
         let fresh = dummy(6);
         assert_ne!(fresh, p);
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert!(unsafe { with_ref(p, "h", |h| Ok(h.value)) }.is_err());
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert_eq!(unsafe { with_ref(fresh, "h", |h| Ok(h.value)) }, Ok(6));
+        // SAFETY: test: the pointers are this library's handles or NULL/bogus ones, which the
+        // callee checks against the slab before any dereference.
         assert_eq!(unsafe { release(fresh) }, Ok(()));
     }
 }

@@ -127,6 +127,8 @@ impl Handle for UrvmModel {
 /// # Safety
 /// `model` NULL or a pointer this library returned.
 pub(crate) unsafe fn copy_model(model: *const UrvmModel) -> FfiResult<crate::UrvmModel> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { with_ref(model, "model", |m| Ok(m.model.clone())) }
 }
 
@@ -136,6 +138,8 @@ pub(crate) unsafe fn copy_model(model: *const UrvmModel) -> FfiResult<crate::Urv
 /// `params` must be NULL or point to a `UrvmModelParams` whose `struct_size` is set.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_model_params_default(params: *mut UrvmModelParams) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_model_params_default", || unsafe {
         VersionedOut::new(params, "params")?.write(UrvmModelParams::paper());
         Ok(())
@@ -152,6 +156,8 @@ pub unsafe extern "C" fn urvm_model_create(
     params: *const UrvmModelParams,
     model_out: *mut *mut UrvmModel,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_model_create", || unsafe {
         create(model_out, "model_out", |header| {
             let p = read_versioned(params, "params", UrvmModelParams::paper())?;
@@ -171,6 +177,8 @@ pub unsafe extern "C" fn urvm_model_create(
 /// use by another thread.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_model_free(model: *mut UrvmModel) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_model_free", || unsafe { release(model) })
 }
 
@@ -183,6 +191,9 @@ pub unsafe extern "C" fn urvm_model_n_dof(
     model: *const UrvmModel,
     n_dof_out: *mut usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_model_n_dof", model, "model", |m| {
             write_value(n_dof_out, "n_dof_out", m.model.n_dof())
@@ -201,6 +212,9 @@ pub unsafe extern "C" fn urvm_model_initial_state(
     q: *mut f64,
     q_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_model_initial_state", model, "model", |m| {
             check_out(q, q_len, m.model.n_dof(), "q")?;
@@ -214,6 +228,8 @@ pub unsafe extern "C" fn urvm_model_initial_state(
 unsafe fn kinematics_at(m: &UrvmModel, q: *const f64, q_len: usize) -> FfiResult<Kinematics> {
     let mut buf = [0.0; URVM_MAX_DOF];
     let n = m.model.n_dof();
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { read_into(&mut buf[..n], q, q_len, "q")? };
     let mut k = Kinematics::new(&m.model);
     k.update(&m.model, &buf[..n]);
@@ -237,6 +253,8 @@ unsafe fn write_row_major<R: nalgebra::Dim, C: nalgebra::Dim, S>(
     let mut rm = [0.0; TASK_ROWS * URVM_MAX_DOF];
     let len = m.nrows() * m.ncols();
     row_major(m, &mut rm[..len]);
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { write_out(out, &rm[..len]) };
 }
 
@@ -253,6 +271,9 @@ pub unsafe extern "C" fn urvm_forward_kinematics(
     pose: *mut f64,
     pose_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_forward_kinematics", model, "model", |m| {
             let mut buf = [0.0; URVM_MAX_DOF];
@@ -280,6 +301,9 @@ pub unsafe extern "C" fn urvm_primary_jacobian(
     jp: *mut f64,
     jp_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_primary_jacobian", model, "model", |m| {
             let k = kinematics_at(m, q, q_len)?;
@@ -303,6 +327,9 @@ pub unsafe extern "C" fn urvm_collective_jacobian(
     ja: *mut f64,
     ja_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_collective_jacobian", model, "model", |m| {
             let k = kinematics_at(m, q, q_len)?;
@@ -330,6 +357,9 @@ pub unsafe extern "C" fn urvm_primary_jacobian_derivative(
     out: *mut f64,
     out_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_primary_jacobian_derivative", model, "model", |m| {
             let kin = kinematics_at(m, q, q_len)?;
@@ -376,6 +406,9 @@ pub unsafe extern "C" fn urvm_mobility_index(
     q_len: usize,
     mobility: *mut UrvmMobility,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_mobility_index", model, "model", |m| {
             let kin = kinematics_at(m, q, q_len)?;
@@ -404,6 +437,9 @@ pub unsafe extern "C" fn urvm_mobility_gradient(
     grad_len: usize,
     mobility: *mut UrvmMobility,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_mobility_gradient", model, "model", |m| {
             let kin = kinematics_at(m, q, q_len)?;
@@ -461,8 +497,12 @@ pub unsafe extern "C" fn urvm_weighted_pinv(
         check_len("j", size, j_len)?;
         check_len("winv", cols, winv_len)?;
         let mut jv = vec![0.0; size];
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_into(&mut jv, j, j_len, "j")? };
         let mut w = vec![0.0; cols];
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_into(&mut w, winv, winv_len, "winv")? };
         if let Some(&bad) = w.iter().find(|&&x| x <= 0.0) {
             return Err(Error::invalid(
@@ -488,6 +528,8 @@ pub unsafe extern "C" fn urvm_weighted_pinv(
             }
         }
         check_finite_out("pseudoinverse", &rm)?;
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { write_out(out, &rm) };
         Ok(())
     })

@@ -33,6 +33,12 @@
 //! controller and plant, a simulation) and `UrvmControlLoop` (resolver and
 //! controller on the vehicle's measurements: pilot command in, joint
 //! references and actuator commands out).
+//!
+//! Every `unsafe` block states why it is sound (`// SAFETY:`), and an
+//! `unsafe fn` body does its unsafe operations in such blocks too.
+
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(clippy::undocumented_unsafe_blocks)]
 
 use std::ffi::c_char;
 
@@ -115,6 +121,8 @@ pub extern "C" fn urvm_status_name(status: i32) -> *const c_char {
 /// `count_out` must be NULL or writable.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_live_handle_count(count_out: *mut usize) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     status::call("urvm_live_handle_count", || unsafe {
         args::write_value(count_out, "count_out", handles::live_count())
     })
@@ -138,6 +146,8 @@ mod tests {
             URVM_VERSION_PATCH.to_string(),
             env!("CARGO_PKG_VERSION_PATCH")
         );
+        // SAFETY: the library returns a static or thread-local NUL-terminated string, valid until
+        // the next failing call on this thread.
         let v = unsafe { std::ffi::CStr::from_ptr(urvm_version()) };
         assert_eq!(v.to_str().unwrap(), env!("CARGO_PKG_VERSION"));
     }
@@ -145,9 +155,13 @@ mod tests {
     #[test]
     fn status_names_are_spelled_as_in_the_header() {
         for s in UrvmStatus::ALL {
+            // SAFETY: the library returns a static or thread-local NUL-terminated string, valid
+            // until the next failing call on this thread.
             let n = unsafe { std::ffi::CStr::from_ptr(urvm_status_name(s as i32)) };
             assert_eq!(n, s.name());
         }
+        // SAFETY: the library returns a static or thread-local NUL-terminated string, valid until
+        // the next failing call on this thread.
         let n = unsafe { std::ffi::CStr::from_ptr(urvm_status_name(-1)) };
         assert_eq!(n.to_str().unwrap(), "URVM_STATUS_UNKNOWN");
     }

@@ -186,6 +186,8 @@ impl UrvmResolverParams {
         model: &crate::UrvmModel,
     ) -> FfiResult<ResolverParams> {
         let defaults = Self::paper(model.n_links())?;
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_versioned(ptr, what, defaults)? }.to_params(model)
     }
 
@@ -388,6 +390,8 @@ fn scheme_cname(s: Scheme) -> &'static CStr {
 pub unsafe extern "C" fn urvm_scheme_name(scheme: u32, name_out: *mut *const c_char) -> UrvmStatus {
     call("urvm_scheme_name", || {
         let s = scheme_of(scheme)?;
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { write_value(name_out, "name_out", scheme_cname(s).as_ptr()) }
     })
 }
@@ -403,8 +407,12 @@ pub unsafe extern "C" fn urvm_scheme_from_name(
     scheme_out: *mut u32,
 ) -> UrvmStatus {
     call("urvm_scheme_from_name", || {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         let n = unsafe { read_str(name, "name")? };
         let s: Scheme = n.parse()?;
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { write_value(scheme_out, "scheme_out", s as u32) }
     })
 }
@@ -421,6 +429,8 @@ pub unsafe extern "C" fn urvm_resolver_params_default(
     params: *mut UrvmResolverParams,
     n_links: usize,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_resolver_params_default", || unsafe {
         write_params_default(params, n_links, UrvmResolverParams::paper)
     })
@@ -437,6 +447,8 @@ pub unsafe extern "C" fn urvm_resolver_create(
     params: *const UrvmResolverParams,
     resolver_out: *mut *mut UrvmResolver,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_resolver_create", || unsafe {
         create(resolver_out, "resolver_out", |header| {
             let m = copy_model(model)?;
@@ -462,6 +474,8 @@ pub unsafe extern "C" fn urvm_resolver_create(
 /// by another thread.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_resolver_free(resolver: *mut UrvmResolver) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_resolver_free", || unsafe { release(resolver) })
 }
 
@@ -472,6 +486,9 @@ pub unsafe extern "C" fn urvm_resolver_free(resolver: *mut UrvmResolver) -> Urvm
 /// `resolver` must be NULL or a resolver handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_resolver_reset(resolver: *mut UrvmResolver) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_resolver_reset", resolver, "resolver", |r| {
             r.resolver.reset();
@@ -490,6 +507,9 @@ pub unsafe extern "C" fn urvm_resolver_n_dof(
     resolver: *const UrvmResolver,
     n_dof_out: *mut usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_resolver_n_dof", resolver, "resolver", |r| {
             write_value(n_dof_out, "n_dof_out", r.q.len())
@@ -508,7 +528,11 @@ pub(crate) unsafe fn read_command(
     velocity_len: usize,
 ) -> FfiResult<TaskSample> {
     Ok(TaskSample {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         position: unsafe { read_array::<2>(position, position_len, "position")? },
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         velocity: unsafe { read_array::<2>(velocity, velocity_len, "velocity")? },
         acceleration: [0.0; 2],
     })
@@ -615,6 +639,9 @@ pub unsafe extern "C" fn urvm_resolver_begin_step(
     q_len: usize,
     dt: f64,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_resolver_begin_step", resolver, "resolver", |r| {
             read_into(&mut r.q, q, q_len, "q")?;
@@ -645,6 +672,9 @@ pub unsafe extern "C" fn urvm_resolver_rates(
     qdot_len: usize,
     diagnostics: *mut UrvmDiagnostics,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_resolver_rates", resolver, "resolver", |r| {
             let n = r.q.len();

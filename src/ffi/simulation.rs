@@ -38,6 +38,8 @@ impl Handle for UrvmTrajectory {
 /// # Safety
 /// `trajectory` NULL or a pointer this library returned.
 pub(crate) unsafe fn copy_trajectory(trajectory: *const UrvmTrajectory) -> FfiResult<Trajectory> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { with_ref(trajectory, "trajectory", |t| Ok(t.traj.clone())) }
 }
 
@@ -56,6 +58,8 @@ pub unsafe extern "C" fn urvm_trajectory_create(
     durations_len: usize,
     trajectory_out: *mut *mut UrvmTrajectory,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_trajectory_create", || unsafe {
         create(trajectory_out, "trajectory_out", |header| {
             // Every length is checked before anything is allocated, and the
@@ -97,6 +101,8 @@ pub unsafe extern "C" fn urvm_trajectory_create_paper(
     duration: f64,
     trajectory_out: *mut *mut UrvmTrajectory,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_trajectory_create_paper", || unsafe {
         create(trajectory_out, "trajectory_out", |header| {
             let m = copy_model(model)?;
@@ -118,6 +124,8 @@ pub unsafe extern "C" fn urvm_trajectory_create_paper(
 /// `trajectory` NULL or a pointer from a `urvm_trajectory_create*` function.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_trajectory_free(trajectory: *mut UrvmTrajectory) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_trajectory_free", || unsafe { release(trajectory) })
 }
 
@@ -138,6 +146,9 @@ pub unsafe extern "C" fn urvm_trajectory_sample(
     acceleration: *mut f64,
     acceleration_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_trajectory_sample", trajectory, "trajectory", |tr| {
             if !t.is_finite() {
@@ -167,6 +178,9 @@ pub unsafe extern "C" fn urvm_trajectory_duration(
     trajectory: *const UrvmTrajectory,
     duration_out: *mut f64,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_trajectory_duration", trajectory, "trajectory", |tr| {
             write_value(duration_out, "duration_out", tr.traj.duration())
@@ -455,6 +469,8 @@ pub unsafe extern "C" fn urvm_simulation_params_default(
     params: *mut UrvmSimulationParams,
     n_links: usize,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_simulation_params_default", || unsafe {
         write_params_default(params, n_links, UrvmSimulationParams::paper)
     })
@@ -474,6 +490,8 @@ pub unsafe extern "C" fn urvm_simulation_create(
     params: *const UrvmSimulationParams,
     simulation_out: *mut *mut UrvmSimulation,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_simulation_create", || unsafe {
         create(simulation_out, "simulation_out", |header| {
             let m = copy_model(model)?;
@@ -521,6 +539,8 @@ pub unsafe extern "C" fn urvm_simulation_create(
 /// `simulation` NULL or a pointer from `urvm_simulation_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_simulation_free(simulation: *mut UrvmSimulation) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_simulation_free", || unsafe { release(simulation) })
 }
 
@@ -530,6 +550,9 @@ pub unsafe extern "C" fn urvm_simulation_free(simulation: *mut UrvmSimulation) -
 /// `simulation` NULL or a simulation handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_simulation_reset(simulation: *mut UrvmSimulation) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_simulation_reset", simulation, "simulation", |s| {
             s.sim.reset();
@@ -551,6 +574,9 @@ pub unsafe extern "C" fn urvm_simulation_step(
     simulation: *mut UrvmSimulation,
     diagnostics: *mut UrvmDiagnostics,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_simulation_step", simulation, "simulation", |s| {
             let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
@@ -571,6 +597,9 @@ pub unsafe extern "C" fn urvm_simulation_run(
     simulation: *mut UrvmSimulation,
     t_end: f64,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_simulation_run", simulation, "simulation", |s| {
             for _ in 0..steps_until(t_end, s.sim.dt(), s.steps, s.sim.time())? {
@@ -596,6 +625,9 @@ pub unsafe extern "C" fn urvm_simulation_get_state(
     qdot: *mut f64,
     qdot_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_simulation_get_state", simulation, "simulation", |s| {
             let n = s.q_before.len();
@@ -621,6 +653,9 @@ pub unsafe extern "C" fn urvm_simulation_summary(
     simulation: *const UrvmSimulation,
     summary: *mut UrvmSummary,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_simulation_summary", simulation, "simulation", |s| {
             let out = VersionedOut::new(summary, "summary")?;

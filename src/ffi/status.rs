@@ -297,6 +297,8 @@ mod tests {
     fn a_panic_in_a_body_becomes_internal_status_and_message() {
         let s = call("urvm_test", || panic!("boom"));
         assert_eq!(s, UrvmStatus::Internal);
+        // SAFETY: the library returns a static or thread-local NUL-terminated string, valid until
+        // the next failing call on this thread.
         let msg = unsafe { std::ffi::CStr::from_ptr(last_error_ptr()) };
         let msg = msg.to_str().unwrap();
         assert!(msg.contains("urvm_test") && msg.contains("boom"), "{msg}");
@@ -310,6 +312,8 @@ mod tests {
         if std::env::var_os("URVM_PANIC_CHILD").is_some() {
             let s = call("urvm_test", || panic!("boom in the child"));
             assert_eq!(s, UrvmStatus::Internal);
+            // SAFETY: the library returns a static or thread-local NUL-terminated string, valid
+            // until the next failing call on this thread.
             let msg = unsafe { std::ffi::CStr::from_ptr(last_error_ptr()) };
             assert!(msg.to_str().unwrap().contains("boom in the child"));
             println!("child done");
