@@ -10,6 +10,19 @@
  * arrays are (pointer, length) pairs with checked lengths, matrices
  * row-major; versioned structs start with struct_size, which the caller
  * sets to sizeof the struct before any call.
+ *
+ * URVM_STATUS_NON_FINITE: an input was NaN or infinite; URVM_STATUS_NUMERICAL:
+ * the inputs were finite but a computed value was not. No call returns
+ * URVM_STATUS_OK with a non-finite output, and a refused call leaves its
+ * handle as it was. Limits: URVM_DT_MIN <= dt <= URVM_DT_MAX,
+ * URVM_MAX_RUN_STEPS steps per run, URVM_MAX_RECORD_STEPS recorded steps.
+ *
+ * Handles: NULL, freed, foreign and wrong-kind pointers are refused (checked
+ * without a lock). A freed handle's address is reused for a new handle only
+ * after 1024 more frees; a stale pointer whose address was reused by a new
+ * handle of the same kind cannot be detected and acts on the new handle.
+ * A caught internal error (Rust panic) prints nothing; it is reported as
+ * URVM_STATUS_INTERNAL and marks the handle failed.
  */
 
 #ifndef URVM_H
@@ -930,12 +943,14 @@ typedef struct UrvmSimulationParams {
    */
   uint32_t n_dof;
   /**
-   * Step (s, > 0); default 1e-3.
+   * Step (s), in `[URVM_DT_MIN, URVM_DT_MAX]`; default 1e-3.
    */
   double dt;
   /**
    * Simulated time (s) for which the history is preallocated so that steps
-   * do not allocate; longer runs still work, growing the history. Default 12.
+   * do not allocate; longer runs still work, growing the history. At most
+   * `URVM_MAX_RECORD_STEPS` steps (`record_horizon / dt`), of which at most
+   * 2^20 are preallocated. Default 12.
    */
   double record_horizon;
   /**

@@ -4,16 +4,21 @@
 //! A thin layer over the Rust types; it adds only what the boundary needs:
 //!
 //! * **Handles** are opaque pointers made by `urvm_*_create` and released
-//!   by `urvm_*_free`. Each call checks the pointer against the registry of
-//!   live handles before touching it, so NULL, freed (use after free, double
-//!   free), foreign and wrong-kind pointers are refused. A model and a
-//!   trajectory are read-only and may be shared between threads; any other
-//!   handle is used by one thread at a time
-//!   (different handles are independent).
+//!   by `urvm_*_free`: the address of a slot in a never-freed slab (see
+//!   `handles.rs`). Each call checks the pointer against the slab without a
+//!   lock before touching it, so NULL, freed (use after free, double free),
+//!   foreign and wrong-kind pointers are refused, and independent handles in
+//!   different threads never contend. A model and a trajectory are read-only
+//!   and may be shared between threads; any other handle is used by one
+//!   thread at a time (different handles are independent). The reuse of a
+//!   freed handle's address by a new handle of the same kind cannot be
+//!   detected.
 //! * **Status codes**: every function returns a `UrvmStatus`; on failure
 //!   `urvm_last_error_message()` says why (thread-local). No Rust panic crosses
-//!   the boundary: it is caught, reported as `URVM_STATUS_INTERNAL`, and the
-//!   handle in use is marked failed.
+//!   the boundary: it is caught (printing nothing), reported as
+//!   `URVM_STATUS_INTERNAL`, and the handle in use is marked failed.
+//!   `URVM_STATUS_NON_FINITE` is for inputs, `URVM_STATUS_NUMERICAL` for
+//!   computed values; no call returns OK with a non-finite output.
 //! * **Arrays** are `(pointer, length)` pairs; lengths are checked, inputs must
 //!   be finite. Matrices are row-major.
 //! * **Versioned structs** (parameters, diagnostics, summaries) start with

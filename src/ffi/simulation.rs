@@ -264,10 +264,12 @@ pub struct UrvmSimulationParams {
     pub integrator: u32,
     /// Entries of `q0` in use; must equal the model's `n_dof`.
     pub n_dof: u32,
-    /// Step (s, > 0); default 1e-3.
+    /// Step (s), in `[URVM_DT_MIN, URVM_DT_MAX]`; default 1e-3.
     pub dt: f64,
     /// Simulated time (s) for which the history is preallocated so that steps
-    /// do not allocate; longer runs still work, growing the history. Default 12.
+    /// do not allocate; longer runs still work, growing the history. At most
+    /// `URVM_MAX_RECORD_STEPS` steps (`record_horizon / dt`), of which at most
+    /// 2^20 are preallocated. Default 12.
     pub record_horizon: f64,
     /// Initial state; default the paper's `[0, 0, 0, pi/3, -pi/3, pi/3]`.
     pub q0: [f64; URVM_MAX_DOF],
@@ -509,10 +511,12 @@ pub unsafe extern "C" fn urvm_simulation_create(
                 }
                 .into());
             }
-            if !(0.0..=1e7).contains(&(sp.record_horizon / sp.dt)) {
-                return Err(
-                    Error::invalid("record_horizon", "must be >= 0 and at most 1e7 steps").into(),
-                );
+            if !(0.0..=super::URVM_MAX_RECORD_STEPS as f64).contains(&(sp.record_horizon / sp.dt)) {
+                return Err(Error::invalid(
+                    "record_horizon",
+                    "must be >= 0 and at most URVM_MAX_RECORD_STEPS (1e7) steps",
+                )
+                .into());
             }
             let reserve_rows = (sp.record_horizon / sp.dt).ceil() as usize + 1;
             let resolver = Resolver::new(m, rp)?;
