@@ -122,7 +122,7 @@ fn weighted_pinv_is_exact_over_every_scale() {
 #[test]
 fn added_mass_whose_eigenvalues_overflow_is_refused() {
     let m = UrvmModel::default();
-    for (i, j, v) in [(0, 0, -1e308), (0, 1, 1e308), (2, 2, f64::MAX * -1.0)] {
+    for (i, j, v) in [(0, 0, -1e308), (0, 1, 1e308), (2, 2, -f64::MAX)] {
         let mut p = DynamicsParams::for_model(&m);
         p.vehicle.added_mass[i][j] = v;
         p.vehicle.added_mass[j][i] = v;
