@@ -489,6 +489,26 @@ mod tests {
     }
 
     #[test]
+    fn using_a_handle_takes_no_process_wide_lock() {
+        // With the registry's mutex held (as a create or free on another
+        // thread would), a call on a live handle still completes: the check
+        // on the step path is lock-free.
+        let p = dummy(9) as usize;
+        let guard = registry();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            // SAFETY: a live handle of this test, used by this thread only.
+            let r = unsafe { with_mut(p as *mut Dummy, "h", |h| Ok(h.value)) };
+            let _ = tx.send(r);
+        });
+        let r = rx.recv_timeout(std::time::Duration::from_secs(10));
+        drop(guard);
+        assert_eq!(r, Ok(Ok(9)), "a call waited for the registry lock");
+        // SAFETY: the handle is live and no longer used by the other thread.
+        assert_eq!(unsafe { release(p as *mut Dummy) }, Ok(()));
+    }
+
+    #[test]
     fn wrong_kind_is_refused_and_freed_slots_are_quarantined() {
         let p = dummy(5);
         let as_other = p as *mut Other;
