@@ -45,16 +45,6 @@ pub struct UrvmVehicleParams {
     pub center_of_buoyancy: [f64; 2],
 }
 
-struct_fields!(UrvmVehicleParams {
-    mass,
-    yaw_inertia,
-    added_mass,
-    linear_drag,
-    quadratic_drag,
-    displaced_volume,
-    center_of_buoyancy
-});
-
 /// Parameters of one arm link (a cylinder; LINK frame at the joint, x along
 /// the link).
 #[repr(C)]
@@ -84,24 +74,13 @@ pub struct UrvmLinkParams {
     pub center_of_buoyancy: f64,
 }
 
-struct_fields!(UrvmLinkParams {
-    mass,
-    center_of_mass,
-    inertia,
-    diameter,
-    added_mass_coefficient,
-    axial_added_mass,
-    drag_coefficient,
-    linear_drag,
-    skin_friction_coefficient,
-    displaced_volume,
-    center_of_buoyancy
-});
-
 /// `From` both ways between a C struct and the crate's struct with the same
-/// fields (plain numbers), from one list of the fields.
+/// fields (plain numbers), and the C struct's field-wise writer
+/// ([`struct_fields`]), from one list of the fields.
 macro_rules! same_fields {
     ($c:ty, $rust:ty, { $($f:ident),* $(,)? }) => {
+        struct_fields!($c { $($f),* });
+
         impl From<&$rust> for $c {
             fn from(x: &$rust) -> Self {
                 Self { $($f: x.$f),* }
