@@ -285,6 +285,38 @@ static int case_e_computed_overflow_is_numerical(void *arg) {
   return g_failures;
 }
 
+static int case_e_a_diverging_closed_loop_is_latched_and_returns_no_infinity(void *arg) {
+  (void)arg;
+  UrvmModel *m = make_model();
+  UrvmResolverParams rp = {.struct_size = sizeof rp};
+  UrvmDynamicsParams dp = {.struct_size = sizeof dp};
+  UrvmControllerParams cp = {.struct_size = sizeof cp};
+  UrvmClosedLoopParams p = {.struct_size = sizeof p};
+  UrvmTrajectory *t = NULL;
+  UrvmClosedLoop *cl = NULL;
+  OK(urvm_resolver_params_default(&rp, 3));
+  OK(urvm_dynamics_params_default(&dp, m));
+  OK(urvm_controller_params_default(&cp, 3));
+  OK(urvm_closed_loop_params_default(&p, 3));
+  OK(urvm_trajectory_create_paper(m, 10.0, &t));
+  p.q0[0] = 1e300; /* valid, but the end-effector error overflows */
+  OK(urvm_closed_loop_create(m, &rp, t, &dp, &cp, &p, &cl));
+  UrvmClosedLoopReport rep = {.struct_size = sizeof rep};
+  EXPECT(URVM_STATUS_NUMERICAL, urvm_closed_loop_step(cl, &rep));
+  double q[N], qd[N], tau[N], time = 0;
+  EXPECT(URVM_STATUS_NUMERICAL, urvm_closed_loop_get_state(cl, &time, q, N, qd, N, tau, N));
+  UrvmDynamicSummary sum = {.struct_size = sizeof sum};
+  EXPECT(URVM_STATUS_NUMERICAL, urvm_closed_loop_summary(cl, &sum));
+  EXPECT(URVM_STATUS_NUMERICAL, urvm_closed_loop_run(cl, 0.01));
+  OK(urvm_closed_loop_reset(cl));
+  OK(urvm_closed_loop_get_state(cl, &time, q, N, qd, N, tau, N));
+  CHECK(all_finite(q, N) && all_finite(qd, N) && all_finite(tau, N), "state after reset");
+  urvm_closed_loop_free(cl);
+  urvm_trajectory_free(t);
+  urvm_model_free(m);
+  return g_failures;
+}
+
 /* ---- F: exact pseudoinverse at every scale ------------------------------ */
 
 static int case_f_weighted_pinv_is_exact_from_1e_200_to_1e200(void *arg) {
@@ -491,6 +523,8 @@ int main(void) {
       {"D numerical refusal leaves the resolver unchanged",
        case_d_a_numerical_refusal_leaves_the_resolver_unchanged},
       {"E computed overflow is NUMERICAL", case_e_computed_overflow_is_numerical},
+      {"E diverging closed loop latched, no infinity returned",
+       case_e_a_diverging_closed_loop_is_latched_and_returns_no_infinity},
       {"F weighted pinv exact over 1e-200..1e200", case_f_weighted_pinv_is_exact_from_1e_200_to_1e200},
       {"G header, messages, padding", case_g_header_messages_and_padding},
       {"8 rigid-body M is the mass-only M", case_8_rigid_body_mass_matrix_is_the_mass_only_one},
