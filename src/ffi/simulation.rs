@@ -3,13 +3,14 @@
 //! figures of merit.
 
 use super::args::{
-    check_dt, check_out, enum_value, read_into, read_versioned, write_optional_value, write_out,
-    write_params_default, write_value, Versioned, VersionedOut,
+    check_dt, check_finite_out, check_out, enum_value, read_into, read_versioned, struct_fields,
+    try_zeroed, write_optional_value, write_out, write_params_default, write_value, Versioned,
+    VersionedOut,
 };
 use super::handles::{call_mut, call_ref, create, release, with_ref, Handle, Header};
 use super::kinematics::{copy_model, UrvmModel};
 use super::resolver::{UrvmDiagnostics, UrvmResolverParams};
-use super::status::{call, FfiResult, UrvmStatus};
+use super::status::{call, FfiError, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
 use crate::error::{check_finite, check_len, Error};
 use crate::resolver::Resolver;
@@ -37,6 +38,8 @@ impl Handle for UrvmTrajectory {
 /// # Safety
 /// `trajectory` NULL or a pointer this library returned.
 pub(crate) unsafe fn copy_trajectory(trajectory: *const UrvmTrajectory) -> FfiResult<Trajectory> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { with_ref(trajectory, "trajectory", |t| Ok(t.traj.clone())) }
 }
 
@@ -55,23 +58,33 @@ pub unsafe extern "C" fn urvm_trajectory_create(
     durations_len: usize,
     trajectory_out: *mut *mut UrvmTrajectory,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_trajectory_create", || unsafe {
         create(trajectory_out, "trajectory_out", |header| {
+            // Every length is checked before anything is allocated, and the
+            // allocations are fallible: no length aborts the process.
             let expected = durations_len
                 .checked_add(1)
                 .and_then(|w| w.checked_mul(2))
                 .ok_or_else(|| Error::invalid("durations_len", "too large"))?;
-            let mut w = vec![0.0; expected];
+            check_len("waypoints", expected, waypoints_len)?;
+            let mut w = try_zeroed("waypoints_len", expected)?;
             read_into(&mut w, waypoints, waypoints_len, "waypoints")?;
-            let mut d = vec![0.0; durations_len];
+            let mut d = try_zeroed("durations_len", durations_len)?;
             if durations_len > 0 {
                 read_into(&mut d, durations, durations_len, "durations")?;
             }
             let pts: Vec<[f64; 2]> = w.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-            Ok(UrvmTrajectory {
-                header,
-                traj: Trajectory::new(&pts, &d)?,
-            })
+            let traj = Trajectory::new(&pts, &d)?;
+            if !traj.duration().is_finite() {
+                return Err(Error::invalid(
+                    "durations",
+                    "their sum overflows (the total duration is not finite)",
+                )
+                .into());
+            }
+            Ok(UrvmTrajectory { header, traj })
         })
     })
 }
@@ -88,6 +101,8 @@ pub unsafe extern "C" fn urvm_trajectory_create_paper(
     duration: f64,
     trajectory_out: *mut *mut UrvmTrajectory,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_trajectory_create_paper", || unsafe {
         create(trajectory_out, "trajectory_out", |header| {
             let m = copy_model(model)?;
@@ -109,6 +124,8 @@ pub unsafe extern "C" fn urvm_trajectory_create_paper(
 /// `trajectory` NULL or a pointer from a `urvm_trajectory_create*` function.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_trajectory_free(trajectory: *mut UrvmTrajectory) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_trajectory_free", || unsafe { release(trajectory) })
 }
 
@@ -129,6 +146,9 @@ pub unsafe extern "C" fn urvm_trajectory_sample(
     acceleration: *mut f64,
     acceleration_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_trajectory_sample", trajectory, "trajectory", |tr| {
             if !t.is_finite() {
@@ -138,6 +158,9 @@ pub unsafe extern "C" fn urvm_trajectory_sample(
             check_out(velocity, velocity_len, 2, "velocity")?;
             check_out(acceleration, acceleration_len, 2, "acceleration")?;
             let s = tr.traj.sample(t);
+            check_finite_out("position", &s.position)?;
+            check_finite_out("velocity", &s.velocity)?;
+            check_finite_out("acceleration", &s.acceleration)?;
             write_out(position, &s.position);
             write_out(velocity, &s.velocity);
             write_out(acceleration, &s.acceleration);
@@ -155,6 +178,9 @@ pub unsafe extern "C" fn urvm_trajectory_duration(
     trajectory: *const UrvmTrajectory,
     duration_out: *mut f64,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_trajectory_duration", trajectory, "trajectory", |tr| {
             write_value(duration_out, "duration_out", tr.traj.duration())
@@ -206,14 +232,21 @@ pub(crate) fn steps_until(t_end: f64, dt: f64, steps: u64, time: f64) -> FfiResu
     if target > MAX_RUN_STEPS as f64 {
         return Err(Error::invalid(
             "t_end",
-            format!("{t_end} s is more than the {MAX_RUN_STEPS} steps a run may take"),
+            format!(
+                "{} s is more than the {MAX_RUN_STEPS} steps a run may take",
+                crate::error::Num(t_end)
+            ),
         )
         .into());
     }
     if target < steps as f64 {
         return Err(Error::invalid(
             "t_end",
-            format!("must not be before the current time {time} s, got {t_end}"),
+            format!(
+                "must not be before the current time {} s, got {}",
+                crate::error::Num(time),
+                crate::error::Num(t_end)
+            ),
         )
         .into());
     }
@@ -231,14 +264,25 @@ pub struct UrvmSimulationParams {
     pub integrator: u32,
     /// Entries of `q0` in use; must equal the model's `n_dof`.
     pub n_dof: u32,
-    /// Step (s, > 0); default 1e-3.
+    /// Step (s), in `[URVM_DT_MIN, URVM_DT_MAX]`; default 1e-3.
     pub dt: f64,
     /// Simulated time (s) for which the history is preallocated so that steps
-    /// do not allocate; longer runs still work, growing the history. Default 12.
+    /// do not allocate; longer runs still work, growing the history. At most
+    /// `URVM_MAX_RECORD_STEPS` steps (`record_horizon / dt`), of which at most
+    /// 2^20 are preallocated. Default 12.
     pub record_horizon: f64,
     /// Initial state; default the paper's `[0, 0, 0, pi/3, -pi/3, pi/3]`.
     pub q0: [f64; URVM_MAX_DOF],
 }
+
+struct_fields!(UrvmSimulationParams {
+    struct_size,
+    integrator,
+    n_dof,
+    dt,
+    record_horizon,
+    q0
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmSimulationParams {
@@ -291,6 +335,22 @@ pub struct UrvmSummary {
     pub gamma_k_variation: f64,
 }
 
+struct_fields!(UrvmSummary {
+    struct_size,
+    duration,
+    min_rho,
+    min_rho_time,
+    final_rho,
+    max_ee_error,
+    final_vehicle_displacement,
+    max_vehicle_displacement,
+    vehicle_displacement_1s,
+    max_abs_yaw,
+    max_arm_speed,
+    max_qdot_jump,
+    gamma_k_variation
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmSummary {
     const NAME: &'static str = "UrvmSummary";
@@ -325,6 +385,7 @@ pub struct UrvmSimulation {
     traj: Trajectory,
     history: History,
     q_before: Vec<f64>,
+    qdot_before: Vec<f64>,
     steps: u64,
     reserve_rows: usize,
 }
@@ -344,10 +405,33 @@ impl UrvmSimulation {
         h
     }
 
+    /// One step, transactional: if it fails, or leaves a non-finite state or
+    /// rate (`URVM_STATUS_NUMERICAL`), the loop is put back as it was (state,
+    /// rates, step counter, resolver memory) and nothing is recorded.
     fn step(&mut self) -> FfiResult<StepInfo> {
         self.q_before.copy_from_slice(self.sim.state());
+        self.qdot_before.copy_from_slice(self.sim.qdot());
+        let (index, memory) = (self.sim.step_index(), self.sim.resolver().memory());
         let traj = &self.traj;
-        let info = self.sim.step_with(|t| traj.sample(t))?;
+        let out = self
+            .sim
+            .step_with(|t| traj.sample(t))
+            .map_err(FfiError::from)
+            .and_then(|info| {
+                check_finite_out("state", self.sim.state())?;
+                check_finite_out("joint rates", self.sim.qdot())?;
+                UrvmDiagnostics::from(&info.diagnostics).check_finite()?;
+                Ok(info)
+            });
+        let info = match out {
+            Ok(info) => info,
+            Err(e) => {
+                self.sim
+                    .restore_state(&self.q_before, &self.qdot_before, index)?;
+                self.sim.resolver_mut().set_memory(memory);
+                return Err(e);
+            }
+        };
         self.history.push(&info, &self.q_before, self.sim.qdot());
         self.steps += 1;
         Ok(info)
@@ -387,6 +471,8 @@ pub unsafe extern "C" fn urvm_simulation_params_default(
     params: *mut UrvmSimulationParams,
     n_links: usize,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_simulation_params_default", || unsafe {
         write_params_default(params, n_links, UrvmSimulationParams::paper)
     })
@@ -406,6 +492,8 @@ pub unsafe extern "C" fn urvm_simulation_create(
     params: *const UrvmSimulationParams,
     simulation_out: *mut *mut UrvmSimulation,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_simulation_create", || unsafe {
         create(simulation_out, "simulation_out", |header| {
             let m = copy_model(model)?;
@@ -423,10 +511,12 @@ pub unsafe extern "C" fn urvm_simulation_create(
                 }
                 .into());
             }
-            if !(0.0..=1e7).contains(&(sp.record_horizon / sp.dt)) {
-                return Err(
-                    Error::invalid("record_horizon", "must be >= 0 and at most 1e7 steps").into(),
-                );
+            if !(0.0..=super::URVM_MAX_RECORD_STEPS as f64).contains(&(sp.record_horizon / sp.dt)) {
+                return Err(Error::invalid(
+                    "record_horizon",
+                    "must be >= 0 and at most URVM_MAX_RECORD_STEPS (1e7) steps",
+                )
+                .into());
             }
             let reserve_rows = (sp.record_horizon / sp.dt).ceil() as usize + 1;
             let resolver = Resolver::new(m, rp)?;
@@ -437,6 +527,7 @@ pub unsafe extern "C" fn urvm_simulation_create(
                 sim,
                 traj,
                 q_before: vec![0.0; n],
+                qdot_before: vec![0.0; n],
                 steps: 0,
                 reserve_rows,
             };
@@ -452,6 +543,8 @@ pub unsafe extern "C" fn urvm_simulation_create(
 /// `simulation` NULL or a pointer from `urvm_simulation_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_simulation_free(simulation: *mut UrvmSimulation) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_simulation_free", || unsafe { release(simulation) })
 }
 
@@ -461,6 +554,9 @@ pub unsafe extern "C" fn urvm_simulation_free(simulation: *mut UrvmSimulation) -
 /// `simulation` NULL or a simulation handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_simulation_reset(simulation: *mut UrvmSimulation) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_simulation_reset", simulation, "simulation", |s| {
             s.sim.reset();
@@ -482,6 +578,9 @@ pub unsafe extern "C" fn urvm_simulation_step(
     simulation: *mut UrvmSimulation,
     diagnostics: *mut UrvmDiagnostics,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_simulation_step", simulation, "simulation", |s| {
             let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
@@ -502,6 +601,9 @@ pub unsafe extern "C" fn urvm_simulation_run(
     simulation: *mut UrvmSimulation,
     t_end: f64,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_simulation_run", simulation, "simulation", |s| {
             for _ in 0..steps_until(t_end, s.sim.dt(), s.steps, s.sim.time())? {
@@ -527,6 +629,9 @@ pub unsafe extern "C" fn urvm_simulation_get_state(
     qdot: *mut f64,
     qdot_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_simulation_get_state", simulation, "simulation", |s| {
             let n = s.q_before.len();
@@ -552,6 +657,9 @@ pub unsafe extern "C" fn urvm_simulation_summary(
     simulation: *const UrvmSimulation,
     summary: *mut UrvmSummary,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_simulation_summary", simulation, "simulation", |s| {
             let out = VersionedOut::new(summary, "summary")?;
