@@ -369,11 +369,12 @@ fn model_description_cmd(args: &[String], out: &mut dyn Write) -> Result<()> {
         what: format!("I/O error: {e}"),
     };
     let (path, _) = out_and_lib(args, false)?;
-    let xml = crate::fmi::model_description();
+    let def = crate::fmus::whole_loop::WholeLoop::paper();
+    let xml = crate::fmi::model_description(&def);
     match path {
         Some(p) => {
             std::fs::write(&p, xml).map_err(io)?;
-            writeln!(out, "wrote {p} (GUID {})", crate::fmi::guid()).map_err(io)
+            writeln!(out, "wrote {p} (GUID {})", crate::fmi::guid_of(&def)).map_err(io)
         }
         None => out.write_all(xml.as_bytes()).map_err(io),
     }
@@ -389,13 +390,14 @@ fn fmu_cmd(args: &[String], out: &mut dyn Write) -> Result<()> {
     let lib = lib
         .map(std::path::PathBuf::from)
         .unwrap_or_else(crate::fmi::package::default_library);
-    let p = crate::fmi::package::build_fmu(&path, &lib)?;
+    let def = crate::fmus::whole_loop::WholeLoop::paper();
+    let p = crate::fmi::package::build_fmu(&def, &path, &lib)?;
     writeln!(
         out,
         "wrote {} ({} bytes, GUID {}) from {}",
         p.path.display(),
         p.size,
-        crate::fmi::guid(),
+        p.guid,
         lib.display()
     )
     .map_err(io)?;

@@ -14,6 +14,7 @@ pub mod dynamics;
 pub mod error;
 pub mod ffi;
 pub mod fmi;
+pub mod fmus;
 pub mod model;
 
 pub use error::{Error, Result};

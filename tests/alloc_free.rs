@@ -272,12 +272,17 @@ fn fmi2_do_step_does_not_allocate() {
 fn fmi2_host_loop_with_inputs_outputs_and_retuning_does_not_allocate() {
     use fmu_host::{pilot_commands, Fmu, Setup, CASE_STUDY_STEPS};
     use urvm::fmi::functions::fmi2SetReal;
-    use urvm::fmi::variables::table;
+    use urvm::fmi::model::ModelDefinition;
+    use urvm::fmus::whole_loop::WholeLoop;
     if !fmu_host::supported() {
         eprintln!("skipped: the FMU host's logger is not written for this platform");
         return;
     }
-    let lambda = table().by_name("resolver.lambda").expect("lambda").vr;
+    let lambda = WholeLoop::paper()
+        .variables()
+        .by_name("resolver.lambda")
+        .expect("lambda")
+        .vr;
     let cmds = pilot_commands(CASE_STUDY_STEPS);
     for setup in [Setup::DYNAMIC_PILOT, Setup::KINEMATIC] {
         let mut fmu = Fmu::new(setup);

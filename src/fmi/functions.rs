@@ -11,9 +11,8 @@ use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use super::instance::{Instance, Logger};
-use super::serialize::Snapshot;
+use super::structure::Structure;
 use super::types::*;
-use super::xml::guid;
 
 fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     crate::ffi::status::panic_text_or(p, "panic")
@@ -32,16 +31,25 @@ unsafe fn with_instance(
         return Status::Error.raw();
     }
     let inst = c as *mut Instance;
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
+    // SAFETY: `c` is a live `Box<Instance>` made by fmi2Instantiate (the
+    // caller's contract), used by one thread at a time (FMI 2.0, 2.1.4).
+    match catch_unwind(AssertUnwindSafe(|| f(unsafe { &mut *inst }))) {
         Ok(s) => s.raw(),
         Err(p) => {
             let text = panic_text(p.as_ref());
-            let inst = &mut *inst;
+            // SAFETY: as above; the reference made for `f` is gone.
+            let inst = unsafe { &mut *inst };
             catch_unwind(AssertUnwindSafe(|| inst.internal_error(function, &text)))
                 .unwrap_or(Status::Error)
                 .raw()
         }
     }
+}
+
+/// `f`, typed as a function of the instance (so that a closure's argument
+/// type is known where it is written).
+fn on(f: impl FnOnce(&mut Instance) -> Status) -> impl FnOnce(&mut Instance) -> Status {
+    f
 }
 
 fn null_arg(i: &Instance, function: &str, what: &str) -> Status {
@@ -58,7 +66,8 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     } else if p.is_null() {
         None
     } else {
-        Some(std::slice::from_raw_parts(p, n))
+        // SAFETY: non-NULL and `n` valid elements (the caller's contract).
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
     }
 }
 
@@ -72,32 +81,20 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     } else if p.is_null() {
         None
     } else {
-        Some(std::slice::from_raw_parts_mut(p, n))
+        // SAFETY: non-NULL and `n` valid, writable elements (the caller's
+        // contract).
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
     }
 }
 
-/// A live snapshot behind an `fmi2FMUstate`, or `None`.
+/// The bytes of a C string, or `None` for NULL.
 ///
 /// # Safety
-/// `s` is NULL or a pointer returned by this FMU's [`fmi2GetFMUstate`] or
-/// [`fmi2DeSerializeFMUstate`].
-unsafe fn snapshot<'a>(s: fmi2FMUstate) -> Option<&'a mut Snapshot> {
-    let p = s as *mut Snapshot;
-    match p.as_mut() {
-        Some(snap) if snap.is_live() => Some(snap),
-        _ => None,
-    }
-}
-
-/// Store `snap` behind `*out`, reusing the snapshot already there.
-///
-/// # Safety
-/// `out` is a valid pointer to an `fmi2FMUstate` that is NULL or one of ours.
-unsafe fn store_snapshot(out: *mut fmi2FMUstate, snap: Snapshot) {
-    match snapshot(*out) {
-        Some(existing) => *existing = snap,
-        None => *out = Box::into_raw(Box::new(snap)) as fmi2FMUstate,
-    }
+/// `p` is NULL or NUL-terminated and live during the call.
+unsafe fn c_bytes<'a>(p: *const c_char) -> Option<&'a [u8]> {
+    // SAFETY: NULL is checked; otherwise NUL-terminated (the caller's
+    // contract).
+    (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) }.to_bytes())
 }
 
 // ---------------------------------------------------------------------------
@@ -128,20 +125,24 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetDebugLogging", |i| {
-        let Some(cats) = slice(categories, nCategories) else {
+    let f = on(|i| {
+        // SAFETY: `categories` holds `nCategories` pointers.
+        let Some(cats) = (unsafe { slice(categories, nCategories) }) else {
             return null_arg(i, "fmi2SetDebugLogging", "categories[]");
         };
         let mut names = Vec::with_capacity(cats.len());
         for &p in cats {
-            if p.is_null() {
+            // SAFETY: each is NULL or a C string (the caller's contract).
+            let Some(b) = (unsafe { c_bytes(p) }) else {
                 return null_arg(i, "fmi2SetDebugLogging", "categories[i]");
-            }
-            names.push(CStr::from_ptr(p).to_string_lossy().into_owned());
+            };
+            names.push(String::from_utf8_lossy(b).into_owned());
         }
         let refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
         i.set_debug_logging(loggingOn != fmi2False, &refs)
-    })
+    });
+    // SAFETY: `c` is NULL or live (the caller's contract).
+    unsafe { with_instance(c, "fmi2SetDebugLogging", f) }
 }
 
 // ---------------------------------------------------------------------------
@@ -149,9 +150,11 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 // ---------------------------------------------------------------------------
 
 /// `fmi2Instantiate`: a new Co-Simulation instance, or NULL (logged) when the
-/// GUID is not this FMU's, the type is not `fmi2CoSimulation`, the instance
-/// name is NULL or empty, or there is no logger (then on stderr, the only
-/// channel left).
+/// instance name is NULL or empty, the type is not `fmi2CoSimulation`, the
+/// structure file `resources/structure.txt` under `fmuResourceLocation` is
+/// missing or bad (see [`super::structure`]), it names no model of this
+/// library, or the GUID is not that of the FMU it describes; without a logger
+/// on stderr, the only channel left.
 ///
 /// # Safety
 /// The strings are NULL or NUL-terminated; `functions` is NULL or valid.
@@ -165,9 +168,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
     visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    let _ = (fmuResourceLocation, visible);
+    let _ = visible;
     let made = catch_unwind(AssertUnwindSafe(|| {
-        let Some(cb) = functions.as_ref() else {
+        // SAFETY: NULL or a valid struct (the caller's contract).
+        let Some(cb) = (unsafe { functions.as_ref() }) else {
             eprintln!("urvm FMU: fmi2Instantiate: the callback functions are NULL");
             return std::ptr::null_mut();
         };
@@ -175,39 +179,50 @@ pub unsafe extern "C" fn fmi2Instantiate(
             eprintln!("urvm FMU: fmi2Instantiate: the callback functions have no logger");
             return std::ptr::null_mut();
         };
-        let name = if instanceName.is_null() {
-            String::new()
-        } else {
-            CStr::from_ptr(instanceName).to_string_lossy().into_owned()
+        let logger = Logger::Host {
+            logger,
+            env: cb.componentEnvironment,
         };
-        let inst = Instance::new(
-            &name,
-            Logger::Host {
-                logger,
-                env: cb.componentEnvironment,
-            },
-            loggingOn != fmi2False,
-        );
+        // SAFETY: NULL or NUL-terminated strings (the caller's contract).
+        let (name, given, location) = unsafe {
+            (
+                c_bytes(instanceName).map(String::from_utf8_lossy),
+                c_bytes(fmuGUID).map(String::from_utf8_lossy),
+                c_bytes(fmuResourceLocation).map(String::from_utf8_lossy),
+            )
+        };
+        let name = name.map(|n| n.into_owned()).unwrap_or_default();
         if name.is_empty() {
-            inst.error("fmi2Instantiate: instanceName must not be NULL or empty");
+            logger.error(
+                &name,
+                "fmi2Instantiate: instanceName must not be NULL or empty",
+            );
             return std::ptr::null_mut();
         }
         if fmuType != fmi2CoSimulation {
-            inst.error(&format!(
+            logger.error(&name, &format!(
                 "fmi2Instantiate: this FMU supports Co-Simulation only (fmuType = fmi2CoSimulation = {fmi2CoSimulation}), got fmuType = {fmuType}"
             ));
             return std::ptr::null_mut();
         }
-        let given = if fmuGUID.is_null() {
-            None
-        } else {
-            Some(CStr::from_ptr(fmuGUID).to_string_lossy().into_owned())
+        let location = location.unwrap_or_default();
+        let def =
+            Structure::from_resource_location(&location).and_then(|s| crate::fmus::definition(&s));
+        let def = match def {
+            Ok(d) => d,
+            Err(e) => {
+                logger.error(&name, &format!(
+                    "fmi2Instantiate: cannot read the FMU's structure from fmuResourceLocation `{location}`: {e}"
+                ));
+                return std::ptr::null_mut();
+            }
         };
-        if given.as_deref() != Some(guid()) {
+        let inst = Instance::new(def, &name, logger, loggingOn != fmi2False);
+        if given.as_deref() != Some(inst.guid()) {
             inst.error(&format!(
-                "fmi2Instantiate: wrong GUID {}, this FMU's is {} (is modelDescription.xml from another build?)",
+                "fmi2Instantiate: wrong GUID {}, this FMU's is {} (is modelDescription.xml from another build or structure?)",
                 given.as_deref().unwrap_or("NULL"),
-                guid()
+                inst.guid()
             ));
             return std::ptr::null_mut();
         }
@@ -223,7 +238,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     })
 }
 
-/// `fmi2FreeInstance`.
+/// `fmi2FreeInstance`: the instance and every FMU state it still holds.
 ///
 /// # Safety
 /// `c` is NULL or a live component, not used afterwards.
@@ -233,77 +248,65 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        let b = Box::from_raw(c as *mut Instance);
+        // SAFETY: a live `Box<Instance>` from fmi2Instantiate, given up by the
+        // host (the caller's contract).
+        let b = unsafe { Box::from_raw(c as *mut Instance) };
         b.log_call(|| "fmi2FreeInstance()".into());
         drop(b);
     }));
+}
+
+/// An `fmi2*` function of one instance: `$(#[$doc])* $name($($arg: $ty),*)`
+/// calls `$body` (a closure of the instance) inside [`with_instance`].
+macro_rules! on_instance {
+    ($(#[$doc:meta])* $name:ident($($arg:ident: $ty:ty),*) $body:expr) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// `c` is NULL or a live component; pointer arguments as in FMI 2.0.
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: fmi2Component, $($arg: $ty),*) -> fmi2Status {
+            let f = on($body);
+            // SAFETY: `c` is NULL or live (the caller's contract).
+            unsafe { with_instance(c, stringify!($name), f) }
+        }
+    };
 }
 
 // ---------------------------------------------------------------------------
 // Initialization, termination, reset
 // ---------------------------------------------------------------------------
 
-/// `fmi2SetupExperiment` (the tolerance is not used: fixed-step RK4).
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetupExperiment(
-    c: fmi2Component,
-    toleranceDefined: fmi2Boolean,
-    tolerance: fmi2Real,
-    startTime: fmi2Real,
-    stopTimeDefined: fmi2Boolean,
-    stopTime: fmi2Real,
-) -> fmi2Status {
-    let _ = (toleranceDefined, tolerance);
-    with_instance(c, "fmi2SetupExperiment", |i| {
-        i.setup_experiment(
-            startTime,
-            (stopTimeDefined != fmi2False).then_some(stopTime),
-        )
-    })
-}
-
-/// `fmi2EnterInitializationMode`.
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2EnterInitializationMode", |i| {
-        i.enter_initialization_mode()
-    })
-}
-
-/// `fmi2ExitInitializationMode`.
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2ExitInitializationMode", |i| {
-        i.exit_initialization_mode()
-    })
-}
-
-/// `fmi2Terminate`.
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2Terminate", |i| i.terminate())
-}
-
-/// `fmi2Reset`.
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2Reset", |i| i.reset())
-}
+on_instance!(
+    /// `fmi2SetupExperiment` (the tolerance is not used: fixed-step RK4).
+    fmi2SetupExperiment(
+        toleranceDefined: fmi2Boolean,
+        tolerance: fmi2Real,
+        startTime: fmi2Real,
+        stopTimeDefined: fmi2Boolean,
+        stopTime: fmi2Real
+    )
+    |i| {
+        let _ = (toleranceDefined, tolerance);
+        i.setup_experiment(startTime, (stopTimeDefined != fmi2False).then_some(stopTime))
+    }
+);
+on_instance!(
+    /// `fmi2EnterInitializationMode`.
+    fmi2EnterInitializationMode() |i| i.enter_initialization_mode()
+);
+on_instance!(
+    /// `fmi2ExitInitializationMode`.
+    fmi2ExitInitializationMode() |i| i.exit_initialization_mode()
+);
+on_instance!(
+    /// `fmi2Terminate`.
+    fmi2Terminate() |i| i.terminate()
+);
+on_instance!(
+    /// `fmi2Reset`.
+    fmi2Reset() |i| i.reset()
+);
 
 // ---------------------------------------------------------------------------
 // Getting and setting variable values
@@ -325,15 +328,19 @@ macro_rules! accessor {
             nvr: usize,
             value: $ptr,
         ) -> fmi2Status {
-            with_instance(c, stringify!($name), |i| {
-                let Some(vrs) = slice(vr, nvr) else {
+            let f = on(|i| {
+                // SAFETY: `vr` holds `nvr` elements.
+                let Some(vrs) = (unsafe { slice(vr, nvr) }) else {
                     return null_arg(i, stringify!($name), "vr[]");
                 };
-                let Some(values) = $slice(value, nvr) else {
+                // SAFETY: `value` holds `nvr` elements.
+                let Some(values) = (unsafe { $slice(value, nvr) }) else {
                     return null_arg(i, stringify!($name), "value[]");
                 };
                 i.$method(vrs, values)
-            })
+            });
+            // SAFETY: `c` is NULL or live (the caller's contract).
+            unsafe { with_instance(c, stringify!($name), f) }
         }
     };
 }
@@ -343,7 +350,7 @@ accessor!(
     fmi2GetReal, *mut fmi2Real, slice_mut, get_real
 );
 accessor!(
-    /// `fmi2GetInteger` (Integer and Enumeration variables).
+    /// `fmi2GetInteger`.
     fmi2GetInteger, *mut fmi2Integer, slice_mut, get_integer
 );
 accessor!(
@@ -351,12 +358,17 @@ accessor!(
     fmi2GetBoolean, *mut fmi2Boolean, slice_mut, get_boolean
 );
 accessor!(
+    /// `fmi2GetString`: pointers to static texts (the choices of String
+    /// variables), valid while the library is loaded.
+    fmi2GetString, *mut fmi2String, slice_mut, get_string
+);
+accessor!(
     /// `fmi2SetReal`: NaN, infinite or out-of-range values are refused
     /// (`fmi2Error`, logged, nothing set).
     fmi2SetReal, *const fmi2Real, slice, set_real
 );
 accessor!(
-    /// `fmi2SetInteger` (Integer and Enumeration variables).
+    /// `fmi2SetInteger`.
     fmi2SetInteger, *const fmi2Integer, slice, set_integer
 );
 accessor!(
@@ -364,30 +376,12 @@ accessor!(
     fmi2SetBoolean, *const fmi2Boolean, slice, set_boolean
 );
 
-/// `fmi2GetString`: the FMU has no String variables.
+/// `fmi2SetString`: each value must be one of the variable's choices
+/// (`fmi2Error`, logged with the valid ones, nothing set, otherwise).
 ///
 /// # Safety
-/// `c` is a live component; `vr` holds `nvr` elements.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    let _ = value;
-    with_instance(c, "fmi2GetString", |i| {
-        let Some(vrs) = slice(vr, nvr) else {
-            return null_arg(i, "fmi2GetString", "vr[]");
-        };
-        i.get_string(vrs)
-    })
-}
-
-/// `fmi2SetString`: the FMU has no String variables.
-///
-/// # Safety
-/// `c` is a live component; `vr` holds `nvr` elements.
+/// `c` is a live component; `vr` and `value` hold `nvr` elements, each value
+/// NULL or a C string.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetString(
     c: fmi2Component,
@@ -395,158 +389,139 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    let _ = value;
-    with_instance(c, "fmi2SetString", |i| {
-        let Some(vrs) = slice(vr, nvr) else {
+    /// Strings set in one call without allocating.
+    const MAX: usize = 32;
+    let f = on(|i| {
+        // SAFETY: `vr` holds `nvr` elements.
+        let Some(vrs) = (unsafe { slice(vr, nvr) }) else {
             return null_arg(i, "fmi2SetString", "vr[]");
         };
-        i.set_string(vrs)
-    })
+        // SAFETY: `value` holds `nvr` elements.
+        let Some(ptrs) = (unsafe { slice(value, nvr) }) else {
+            return null_arg(i, "fmi2SetString", "value[]");
+        };
+        // SAFETY: each pointer is NULL or a C string (the caller's contract).
+        let text = |p: fmi2String| unsafe { c_bytes(p) };
+        if ptrs.len() <= MAX {
+            let mut texts: [Option<&[u8]>; MAX] = [None; MAX];
+            for (t, &p) in texts.iter_mut().zip(ptrs) {
+                *t = text(p);
+            }
+            i.set_string(vrs, &texts[..ptrs.len()])
+        } else {
+            let texts: Vec<Option<&[u8]>> = ptrs.iter().map(|&p| text(p)).collect();
+            i.set_string(vrs, &texts)
+        }
+    });
+    // SAFETY: `c` is NULL or live (the caller's contract).
+    unsafe { with_instance(c, "fmi2SetString", f) }
 }
 
 // ---------------------------------------------------------------------------
 // FMU state
 // ---------------------------------------------------------------------------
 
-/// `fmi2GetFMUstate`: save everything (reusing `*FMUstate` if it is one).
+/// `fmi2GetFMUstate`: save everything into a state owned by the instance
+/// (reusing `*FMUstate` if it is one of the instance's).
 ///
 /// # Safety
-/// `c` is a live component; `FMUstate` points to NULL or one of our states.
+/// `c` is a live component; `FMUstate` is a valid pointer.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetFMUstate", |i| {
+    let f = on(|i| {
         if FMUstate.is_null() {
             return null_arg(i, "fmi2GetFMUstate", "FMUstate");
         }
-        match i.get_fmu_state() {
-            Ok(s) => {
-                store_snapshot(FMUstate, s);
+        // SAFETY: a valid, non-NULL pointer (the caller's contract); only
+        // its value is read, never what it points to.
+        let existing = unsafe { *FMUstate };
+        match i.get_fmu_state(existing) {
+            Ok(p) => {
+                // SAFETY: as above.
+                unsafe { *FMUstate = p };
                 Status::Ok
             }
             Err(s) => s,
         }
-    })
+    });
+    // SAFETY: `c` is NULL or live (the caller's contract).
+    unsafe { with_instance(c, "fmi2GetFMUstate", f) }
 }
 
-/// `fmi2SetFMUstate`: continue from a saved state.
-///
-/// # Safety
-/// `c` is a live component; `FMUstate` is one of our states.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    with_instance(c, "fmi2SetFMUstate", |i| match snapshot(FMUstate) {
-        Some(s) => i.set_fmu_state(s),
-        None => {
-            if !i.state_call_allowed("fmi2SetFMUstate") {
-                return Status::Error;
-            }
-            i.error("fmi2SetFMUstate: FMUstate is NULL or not a state of this FMU")
-        }
-    })
-}
+on_instance!(
+    /// `fmi2SetFMUstate`: continue from a state of this instance, checked
+    /// as `fmi2Set*` checks values.
+    fmi2SetFMUstate(FMUstate: fmi2FMUstate) |i| i.set_fmu_state_handle(FMUstate)
+);
 
-/// `fmi2FreeFMUstate`: free a saved state and set `*FMUstate` to NULL.
+/// `fmi2FreeFMUstate`: free a state of this instance and set `*FMUstate` to
+/// NULL. The handle is looked up in the instance's list before anything is
+/// read through it: a freed or foreign handle is refused, never read.
 ///
 /// # Safety
-/// `c` is a live component; `FMUstate` points to NULL or one of our states.
+/// `c` is a live component; `FMUstate` is a valid pointer.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, "fmi2FreeFMUstate", |i| {
-        if !i.state_call_allowed("fmi2FreeFMUstate") {
-            return Status::Error;
-        }
+    let f = on(|i| {
         if FMUstate.is_null() {
             return null_arg(i, "fmi2FreeFMUstate", "FMUstate");
         }
-        if (*FMUstate).is_null() {
-            return Status::Ok;
+        // SAFETY: a valid, non-NULL pointer (the caller's contract).
+        let p = unsafe { *FMUstate };
+        let s = i.free_fmu_state(p);
+        if s == Status::Ok {
+            // SAFETY: as above.
+            unsafe { *FMUstate = std::ptr::null_mut() };
         }
-        match snapshot(*FMUstate) {
-            Some(s) => {
-                s.kill();
-                drop(Box::from_raw(s as *mut Snapshot));
-                *FMUstate = std::ptr::null_mut();
-                Status::Ok
-            }
-            None => i.error("fmi2FreeFMUstate: *FMUstate is not a state of this FMU"),
-        }
-    })
+        s
+    });
+    // SAFETY: `c` is NULL or live (the caller's contract).
+    unsafe { with_instance(c, "fmi2FreeFMUstate", f) }
 }
 
-/// `fmi2SerializedFMUstateSize`.
-///
-/// # Safety
-/// `c` is a live component; `FMUstate` is one of our states; `size` is valid.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    with_instance(c, "fmi2SerializedFMUstateSize", |i| {
-        if !i.state_call_allowed("fmi2SerializedFMUstateSize") {
-            return Status::Error;
-        }
-        let Some(s) = snapshot(FMUstate) else {
-            return i
-                .error("fmi2SerializedFMUstateSize: FMUstate is NULL or not a state of this FMU");
-        };
+on_instance!(
+    /// `fmi2SerializedFMUstateSize`.
+    fmi2SerializedFMUstateSize(FMUstate: fmi2FMUstate, size: *mut usize)
+    |i| {
         if size.is_null() {
             return null_arg(i, "fmi2SerializedFMUstateSize", "size");
         }
-        *size = s.serialized_len();
-        Status::Ok
-    })
-}
+        match i.serialized_size(FMUstate) {
+            Ok(n) => {
+                // SAFETY: a valid, non-NULL pointer (the caller's contract).
+                unsafe { *size = n };
+                Status::Ok
+            }
+            Err(s) => s,
+        }
+    }
+);
 
-/// `fmi2SerializeFMUstate`: write the versioned byte form
-/// ([`super::serialize`]); `size` must be the one given by
-/// [`fmi2SerializedFMUstateSize`].
-///
-/// # Safety
-/// `c` is a live component; `FMUstate` is one of our states;
-/// `serializedState` holds `size` bytes.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    serializedState: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    with_instance(c, "fmi2SerializeFMUstate", |i| {
-        if !i.state_call_allowed("fmi2SerializeFMUstate") {
-            return Status::Error;
-        }
-        let Some(s) = snapshot(FMUstate) else {
-            return i.error("fmi2SerializeFMUstate: FMUstate is NULL or not a state of this FMU");
-        };
-        let bytes = s.to_bytes();
-        if size != bytes.len() {
-            return i.error(&format!(
-                "fmi2SerializeFMUstate: size = {size}, but the state takes {} bytes (fmi2SerializedFMUstateSize)",
-                bytes.len()
-            ));
-        }
-        let Some(out) = slice_mut(serializedState as *mut u8, size) else {
-            return null_arg(i, "fmi2SerializeFMUstate", "serializedState");
-        };
-        out.copy_from_slice(&bytes);
-        Status::Ok
-    })
-}
+on_instance!(
+    /// `fmi2SerializeFMUstate`: write the versioned byte form
+    /// ([`super::serialize`]); `size` must be the one given by
+    /// [`fmi2SerializedFMUstateSize`].
+    fmi2SerializeFMUstate(FMUstate: fmi2FMUstate, serializedState: *mut fmi2Byte, size: usize)
+    |i| {
+        // SAFETY: `serializedState` holds `size` bytes (the caller's contract).
+        let out = unsafe { slice_mut(serializedState as *mut u8, size) };
+        i.serialize(FMUstate, out)
+    }
+);
 
 /// `fmi2DeSerializeFMUstate`: read a serialized state (refusing one of another
-/// version or FMU) into `*FMUstate` (reused if it is one of ours).
+/// version, FMU or structure) into `*FMUstate` (reused if it is one of the
+/// instance's).
 ///
 /// # Safety
 /// `c` is a live component; `serializedState` holds `size` bytes; `FMUstate`
-/// points to NULL or one of our states.
+/// is a valid pointer.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: fmi2Component,
@@ -554,193 +529,135 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, "fmi2DeSerializeFMUstate", |i| {
+    let f = on(|i| {
         if FMUstate.is_null() {
             return null_arg(i, "fmi2DeSerializeFMUstate", "FMUstate");
         }
-        let Some(bytes) = slice(serializedState as *const u8, size) else {
+        // SAFETY: `serializedState` holds `size` bytes.
+        let Some(bytes) = (unsafe { slice(serializedState as *const u8, size) }) else {
             return null_arg(i, "fmi2DeSerializeFMUstate", "serializedState");
         };
-        match i.deserialize(bytes) {
-            Ok(s) => {
-                store_snapshot(FMUstate, s);
+        // SAFETY: a valid, non-NULL pointer; only its value is read.
+        let existing = unsafe { *FMUstate };
+        match i.deserialize(bytes, existing) {
+            Ok(p) => {
+                // SAFETY: as above.
+                unsafe { *FMUstate = p };
                 Status::Ok
             }
             Err(s) => s,
         }
-    })
+    });
+    // SAFETY: `c` is NULL or live (the caller's contract).
+    unsafe { with_instance(c, "fmi2DeSerializeFMUstate", f) }
 }
 
-/// `fmi2GetDirectionalDerivative`: not supported (logged error).
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-    c: fmi2Component,
-    vUnknown_ref: *const fmi2ValueReference,
-    nUnknown: usize,
-    vKnown_ref: *const fmi2ValueReference,
-    nKnown: usize,
-    dvKnown: *const fmi2Real,
-    dvUnknown: *mut fmi2Real,
-) -> fmi2Status {
-    let _ = (
-        vUnknown_ref,
-        nUnknown,
-        vKnown_ref,
-        nKnown,
-        dvKnown,
-        dvUnknown,
-    );
-    with_instance(c, "fmi2GetDirectionalDerivative", |i| {
+on_instance!(
+    /// `fmi2GetDirectionalDerivative`: not supported (logged error).
+    fmi2GetDirectionalDerivative(
+        vUnknown_ref: *const fmi2ValueReference,
+        nUnknown: usize,
+        vKnown_ref: *const fmi2ValueReference,
+        nKnown: usize,
+        dvKnown: *const fmi2Real,
+        dvUnknown: *mut fmi2Real
+    )
+    |i| {
+        let _ = (vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown);
         i.get_directional_derivative()
-    })
-}
+    }
+);
 
 // ---------------------------------------------------------------------------
 // Co-Simulation
 // ---------------------------------------------------------------------------
 
-/// `fmi2SetRealInputDerivatives`: not supported (logged error).
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    order: *const fmi2Integer,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    let _ = (vr, nvr, order, value);
-    with_instance(c, "fmi2SetRealInputDerivatives", |i| {
+on_instance!(
+    /// `fmi2SetRealInputDerivatives`: not supported (logged error).
+    fmi2SetRealInputDerivatives(
+        vr: *const fmi2ValueReference,
+        nvr: usize,
+        order: *const fmi2Integer,
+        value: *const fmi2Real
+    )
+    |i| {
+        let _ = (vr, nvr, order, value);
         i.set_real_input_derivatives()
-    })
-}
-
-/// `fmi2GetRealOutputDerivatives`: not supported (logged error).
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    order: *const fmi2Integer,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    let _ = (vr, nvr, order, value);
-    with_instance(c, "fmi2GetRealOutputDerivatives", |i| {
+    }
+);
+on_instance!(
+    /// `fmi2GetRealOutputDerivatives`: not supported (logged error).
+    fmi2GetRealOutputDerivatives(
+        vr: *const fmi2ValueReference,
+        nvr: usize,
+        order: *const fmi2Integer,
+        value: *mut fmi2Real
+    )
+    |i| {
+        let _ = (vr, nvr, order, value);
         i.get_real_output_derivatives()
-    })
-}
-
-/// `fmi2DoStep`: advance from `currentCommunicationPoint` (the FMU's time) by
-/// `communicationStepSize`, in internal steps of `dt`, the last one shortened
-/// to land on the communication point.
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2DoStep(
-    c: fmi2Component,
-    currentCommunicationPoint: fmi2Real,
-    communicationStepSize: fmi2Real,
-    noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-) -> fmi2Status {
-    let _ = noSetFMUStatePriorToCurrentPoint;
-    with_instance(c, "fmi2DoStep", |i| {
+    }
+);
+on_instance!(
+    /// `fmi2DoStep`: advance from `currentCommunicationPoint` (the FMU's
+    /// time) by `communicationStepSize`; a step the model cannot take in
+    /// bounded work is refused.
+    fmi2DoStep(
+        currentCommunicationPoint: fmi2Real,
+        communicationStepSize: fmi2Real,
+        noSetFMUStatePriorToCurrentPoint: fmi2Boolean
+    )
+    |i| {
+        let _ = noSetFMUStatePriorToCurrentPoint;
         i.do_step(currentCommunicationPoint, communicationStepSize)
-    })
-}
-
-/// `fmi2CancelStep`: only legal during an asynchronous step (never here).
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2CancelStep", |i| i.cancel_step())
-}
-
-/// `fmi2GetStatus`.
-///
-/// # Safety
-/// `c` is a live component; `value` is valid.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Status,
-) -> fmi2Status {
-    with_instance(c, "fmi2GetStatus", |i| {
+    }
+);
+on_instance!(
+    /// `fmi2CancelStep`: only legal during an asynchronous step (never here).
+    fmi2CancelStep() |i| i.cancel_step()
+);
+on_instance!(
+    /// `fmi2GetStatus`.
+    fmi2GetStatus(s: fmi2StatusKind, value: *mut fmi2Status)
+    |i| {
         if value.is_null() {
             return null_arg(i, "fmi2GetStatus", "value");
         }
         i.get_status(s)
-    })
-}
-
-/// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`.
-///
-/// # Safety
-/// `c` is a live component; `value` is valid.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    with_instance(c, "fmi2GetRealStatus", |i| match value.as_mut() {
+    }
+);
+on_instance!(
+    /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`.
+    fmi2GetRealStatus(s: fmi2StatusKind, value: *mut fmi2Real)
+    // SAFETY: NULL or a valid pointer (the caller's contract).
+    |i| match unsafe { value.as_mut() } {
         Some(v) => i.get_real_status(s, v),
         None => null_arg(i, "fmi2GetRealStatus", "value"),
-    })
-}
-
-/// `fmi2GetIntegerStatus`: no Integer status exists (`fmi2Discard`).
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    let _ = value;
-    with_instance(c, "fmi2GetIntegerStatus", |i| i.get_integer_status(s))
-}
-
-/// `fmi2GetBooleanStatus`: `fmi2Terminated` (always false).
-///
-/// # Safety
-/// `c` is a live component; `value` is valid.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    with_instance(c, "fmi2GetBooleanStatus", |i| match value.as_mut() {
+    }
+);
+on_instance!(
+    /// `fmi2GetIntegerStatus`: no Integer status exists (`fmi2Discard`).
+    fmi2GetIntegerStatus(s: fmi2StatusKind, value: *mut fmi2Integer)
+    |i| {
+        let _ = value;
+        i.get_integer_status(s)
+    }
+);
+on_instance!(
+    /// `fmi2GetBooleanStatus`: `fmi2Terminated` (always false).
+    fmi2GetBooleanStatus(s: fmi2StatusKind, value: *mut fmi2Boolean)
+    // SAFETY: NULL or a valid pointer (the caller's contract).
+    |i| match unsafe { value.as_mut() } {
         Some(v) => i.get_boolean_status(s, v),
         None => null_arg(i, "fmi2GetBooleanStatus", "value"),
-    })
-}
-
-/// `fmi2GetStringStatus`: no asynchronous step, so no pending status
-/// (`fmi2Discard`).
-///
-/// # Safety
-/// `c` is a live component.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    let _ = value;
-    with_instance(c, "fmi2GetStringStatus", |i| i.get_string_status(s))
-}
+    }
+);
+on_instance!(
+    /// `fmi2GetStringStatus`: no asynchronous step, so no pending status
+    /// (`fmi2Discard`).
+    fmi2GetStringStatus(s: fmi2StatusKind, value: *mut fmi2String)
+    |i| {
+        let _ = value;
+        i.get_string_status(s)
+    }
+);

@@ -1,6 +1,7 @@
-//! One FMU instance: the state machine, the value store, logging, and the
-//! model. Every FMI function is a method here returning a [`Status`]; the
-//! exported C functions ([`super::functions`]) only convert pointers.
+//! One FMU instance of any model: the state machine, the value store,
+//! logging, the FMU states it owns, and the running model. Every FMI function
+//! is a method here returning a [`Status`]; the exported C functions
+//! ([`super::functions`]) only convert pointers.
 //!
 //! # Errors
 //! Every error is logged through the host's logger (category
@@ -8,26 +9,28 @@
 //! - a refused request (a call in the wrong state, an unknown value reference,
 //!   a value that is NaN or out of range, a parameter that cannot be set now,
 //!   an inconsistent set of parameters at `fmi2ExitInitializationMode`, a
-//!   foreign serialized state): `fmi2Error`, and nothing changes: the instance
-//!   stays in its state and can be used further;
-//! - a model failure during a step (a non-finite rate): `fmi2Error`, and the
-//!   instance enters the Error state, from which `fmi2SetFMUstate`,
-//!   `fmi2Reset` and `fmi2FreeInstance` lead out.
+//!   step that cannot be taken in bounded work, a foreign or forged saved
+//!   state): `fmi2Error`, and nothing changes: the instance stays in its state
+//!   and can be used further;
+//! - a model failure during a step (a non-finite rate or output):
+//!   `fmi2Error`, and the instance enters the Error state, from which
+//!   `fmi2SetFMUstate`, `fmi2Reset` and `fmi2FreeInstance` lead out.
 
 // The status kinds keep the standard's names in match patterns.
 #![allow(non_upper_case_globals)]
 
 use std::ffi::{CStr, CString};
-use std::os::raw::c_void;
+use std::os::raw::{c_char, c_void};
 
 use crate::fmi::types::*;
 
-use super::model::FmuModel;
+use super::model::{Model, ModelDefinition};
 use super::serialize::Snapshot;
 use super::state::{self, mask_names, MachineState};
-use super::variables::{table, vr, Causality, Values, VarType, LOG_CATEGORIES};
+use super::variables::{Causality, Num, Values, VarType, Variable, VariableTable};
+use super::xml::{fnv1a, guid_of, FNV_BASIS};
 
-/// A log category (the index into [`LOG_CATEGORIES`]).
+/// A log category (the index into [`log_categories`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Category {
     /// `logEvents`.
@@ -42,6 +45,9 @@ pub enum Category {
     Calls = 4,
 }
 
+/// Number of log categories.
+pub const N_CATEGORIES: usize = 5;
+
 impl Category {
     fn c_name(self) -> &'static CStr {
         match self {
@@ -55,8 +61,33 @@ impl Category {
 
     /// The declared name.
     pub fn name(self) -> &'static str {
-        LOG_CATEGORIES[self as usize].0
+        match self {
+            Category::Events => "logEvents",
+            Category::Warning => "logStatusWarning",
+            Category::Discard => "logStatusDiscard",
+            Category::Error => "logStatusError",
+            Category::Calls => "logCalls",
+        }
     }
+}
+
+/// The log categories (`LogCategories`) of an FMU whose model reports
+/// `events` under `logEvents`, with their descriptions. Errors are always
+/// logged, whatever is enabled.
+pub fn log_categories(events: &'static str) -> [(&'static str, &'static str); N_CATEGORIES] {
+    [
+        ("logEvents", events),
+        ("logStatusWarning", "Calls that return fmi2Warning"),
+        (
+            "logStatusDiscard",
+            "Calls that return fmi2Discard (status information that is not available)",
+        ),
+        (
+            "logStatusError",
+            "Calls that return fmi2Error (always logged, whatever the setting)",
+        ),
+        ("logCalls", "Every FMI function call with its arguments"),
+    ]
 }
 
 /// One logged message (what a [`Logger::Capture`] keeps).
@@ -92,12 +123,18 @@ pub enum Logger {
 }
 
 impl Logger {
+    /// Log an error of the instance named `instance` (before it exists).
+    pub fn error(&self, instance: &str, msg: &str) {
+        let name = CString::new(instance.replace('\0', " ")).unwrap_or_default();
+        self.emit(&name, Status::Error, Category::Error, msg);
+    }
+
     fn emit(&self, instance: &CStr, status: Status, cat: Category, msg: &str) {
         match self {
             Logger::Host { logger, env } => {
                 let text = CString::new(msg.replace('\0', " ")).unwrap_or_default();
                 // SAFETY: the host's logger, called with a fixed "%s" format and
-                // one NUL-terminated string argument.
+                // one NUL-terminated string argument, all live during the call.
                 unsafe {
                     logger(
                         *env,
@@ -121,19 +158,31 @@ impl Logger {
 /// One FMU instance.
 #[derive(Debug)]
 pub struct Instance {
+    def: Box<dyn ModelDefinition>,
+    guid: String,
+    guid_hash: u64,
+    outputs: Vec<u32>,
     name: CString,
     logger: Logger,
-    enabled: [bool; LOG_CATEGORIES.len()],
+    enabled: [bool; N_CATEGORIES],
     state: MachineState,
     values: Values,
     /// The values before an `fmi2Set*` that retunes parameters while stepping
-    /// (restored if the retuned model is refused); kept so that no set
+    /// (restored if the retuned model is refused), or the outputs before they
+    /// are recomputed (restored if one is not finite); kept so that neither
     /// allocates.
     rollback: Values,
-    model: Option<FmuModel>,
+    /// The outputs before a step, for the model's events.
+    before: Values,
+    model: Option<Box<dyn Model>>,
     outputs_fresh: bool,
     start_time: f64,
     stop_time: Option<f64>,
+    /// The FMU states this instance handed out (released with it). Boxed:
+    /// a handle is the address of its box, which must not move when the list
+    /// grows.
+    #[allow(clippy::vec_box)]
+    fmu_states: Vec<Box<Snapshot>>,
 }
 
 fn time_tolerance(t: f64) -> f64 {
@@ -141,21 +190,55 @@ fn time_tolerance(t: f64) -> f64 {
 }
 
 impl Instance {
-    /// A new instance named `name` (not empty), logging to `logger`, with all
-    /// categories on when `logging_on`.
-    pub fn new(name: &str, logger: Logger, logging_on: bool) -> Instance {
+    /// A new instance of the model `def`, named `name` (not empty), logging to
+    /// `logger`, with all categories on when `logging_on`.
+    pub fn new(
+        def: Box<dyn ModelDefinition>,
+        name: &str,
+        logger: Logger,
+        logging_on: bool,
+    ) -> Instance {
+        let guid = guid_of(def.as_ref());
+        let t = def.variables();
+        let outputs = t
+            .variables()
+            .iter()
+            .filter(|v| v.causality == Causality::Output)
+            .map(|v| v.vr)
+            .collect();
+        let values = t.start_values();
         Instance {
+            guid_hash: fnv1a(guid.as_bytes(), FNV_BASIS),
+            guid,
+            outputs,
             name: CString::new(name.replace('\0', " ")).unwrap_or_default(),
             logger,
-            enabled: [logging_on; LOG_CATEGORIES.len()],
+            enabled: [logging_on; N_CATEGORIES],
             state: MachineState::Instantiated,
-            values: table().start_values(),
-            rollback: table().start_values(),
+            rollback: values.clone(),
+            before: values.clone(),
+            values,
             model: None,
             outputs_fresh: false,
             start_time: 0.0,
             stop_time: None,
+            fmu_states: Vec::new(),
+            def,
         }
+    }
+
+    /// The model's definition.
+    pub fn definition(&self) -> &dyn ModelDefinition {
+        self.def.as_ref()
+    }
+
+    /// The FMU's GUID.
+    pub fn guid(&self) -> &str {
+        &self.guid
+    }
+
+    fn table(&self) -> &VariableTable {
+        self.def.variables()
     }
 
     /// The machine state.
@@ -239,12 +322,13 @@ impl Instance {
         if !self.allowed("fmi2SetDebugLogging", state::SET_DEBUG_LOGGING) {
             return Status::Error;
         }
+        let cats = log_categories("");
         let mut idx = Vec::with_capacity(categories.len());
         for c in categories {
-            match LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
+            match cats.iter().position(|(n, _)| n == c) {
                 Some(i) => idx.push(i),
                 None => {
-                    let known: Vec<&str> = LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                    let known: Vec<&str> = cats.iter().map(|(n, _)| *n).collect();
                     return self.error(&format!(
                         "fmi2SetDebugLogging: unknown log category `{c}` (declared: {})",
                         known.join(", ")
@@ -253,7 +337,7 @@ impl Instance {
             }
         }
         if idx.is_empty() {
-            self.enabled = [on; LOG_CATEGORIES.len()];
+            self.enabled = [on; N_CATEGORIES];
         } else {
             for i in idx {
                 self.enabled[i] = on;
@@ -273,13 +357,13 @@ impl Instance {
         self.log_call(|| format!("fmi2SetupExperiment(startTime={start}, stopTime={stop:?})"));
         if !start.is_finite() {
             return self.error(&format!(
-                "fmi2SetupExperiment: startTime must be finite, got {start}"
+                "fmi2SetupExperiment: startTime must be finite, got {start:e}"
             ));
         }
         if let Some(s) = stop {
             if !s.is_finite() || s < start {
                 return self.error(&format!(
-                    "fmi2SetupExperiment: stopTime = {s} must be finite and >= startTime = {start}"
+                    "fmi2SetupExperiment: stopTime = {s:e} must be finite and >= startTime = {start:e}"
                 ));
             }
         }
@@ -303,14 +387,21 @@ impl Instance {
         Status::Ok
     }
 
+    /// The running model for the current values, checked by the model.
+    fn build_model(&self) -> Result<Box<dyn Model>, String> {
+        self.def.validate(&self.values)?;
+        self.def.initialize(&self.values).map_err(|e| e.to_string())
+    }
+
     /// Build the model from the values if there is none, and compute the
-    /// outputs if they are stale.
+    /// outputs if they are stale; every output must be finite (else the
+    /// previous outputs are kept and the error returned).
     fn refresh(&mut self, function: &str) -> Status {
         if self.outputs_fresh {
             return Status::Ok;
         }
         if self.model.is_none() {
-            match FmuModel::new(&self.values) {
+            match self.build_model() {
                 Ok(m) => self.model = Some(m),
                 Err(e) => {
                     return self.error(&format!(
@@ -319,11 +410,32 @@ impl Instance {
                 }
             }
         }
+        for &r in &self.outputs {
+            self.rollback.set(r, self.values.get(r));
+        }
         let m = self.model.as_mut().expect("built above");
-        if let Err(e) = m.write_outputs(&mut self.values) {
+        let written = m.write_outputs(&mut self.values);
+        let bad = self
+            .outputs
+            .iter()
+            .copied()
+            .find(|&r| !self.values.get(r).is_finite());
+        if written.is_err() || bad.is_some() {
+            let t = self.time();
+            let what = match (written, bad) {
+                (Err(e), _) => e.to_string(),
+                (Ok(()), Some(r)) => format!(
+                    "output `{}` = {:e} is not finite",
+                    self.def.variables().variables()[r as usize].name,
+                    self.values.get(r)
+                ),
+                (Ok(()), None) => unreachable!("one of them failed"),
+            };
+            for &r in &self.outputs {
+                self.values.set(r, self.rollback.get(r));
+            }
             return self.error(&format!(
-                "{function}: evaluating the outputs at t = {} failed: {e}",
-                self.time()
+                "{function}: evaluating the outputs at t = {t} failed: {what}"
             ));
         }
         self.outputs_fresh = true;
@@ -346,25 +458,12 @@ impl Instance {
         }
         self.state = MachineState::StepComplete;
         if self.events_on() {
-            let m = self.model.as_ref().expect("refreshed");
-            let c = m.config();
-            let src = if c.external_reference {
-                "the pilot's command inputs cmd.*".to_string()
-            } else {
-                format!(
-                    "the trajectory ({} waypoints, {} s)",
-                    c.trajectory.waypoints().len(),
-                    c.trajectory.duration()
-                )
-            };
-            self.log(
-                Status::Ok,
-                Category::Events,
-                &format!(
-                    "initialized: scheme {}, reference from {src}, internal step {} s",
-                    c.params.scheme, c.dt
-                ),
-            );
+            let msg = self
+                .model
+                .as_ref()
+                .expect("refreshed")
+                .initialized_message();
+            self.log(Status::Ok, Category::Events, &msg);
         }
         Status::Ok
     }
@@ -380,14 +479,15 @@ impl Instance {
     }
 
     /// `fmi2Reset`: back to the state after `fmi2Instantiate`, start values
-    /// restored (the logging settings are kept).
+    /// restored (the logging settings and the FMU states are kept).
     pub fn reset(&mut self) -> Status {
         if !self.allowed("fmi2Reset", state::RESET) {
             return Status::Error;
         }
         self.log_call(|| "fmi2Reset()".into());
         self.state = MachineState::Instantiated;
-        self.values = table().start_values();
+        let start = self.def.variables().start_values();
+        self.values.as_mut_slice().copy_from_slice(start.as_slice());
         self.model = None;
         self.outputs_fresh = false;
         self.start_time = 0.0;
@@ -397,28 +497,27 @@ impl Instance {
 
     // ---- values ----
 
-    fn lookup(&self, function: &str, r: u32, types: &[VarType]) -> Result<usize, Status> {
-        let Some(i) = table().position(r) else {
+    fn lookup(&self, function: &str, r: u32, ty: VarType) -> Result<&Variable, Status> {
+        let Some(v) = self.table().get(r) else {
             return Err(self.error(&format!("{function}: unknown value reference {r}")));
         };
-        let v = &table().variables()[i];
-        if !types.contains(&v.ty) {
+        if v.ty != ty {
             return Err(self.error(&format!(
                 "{function}: `{}` (value reference {r}) is of type {}",
                 v.name,
                 v.ty.name()
             )));
         }
-        Ok(i)
+        Ok(v)
     }
 
-    /// Read the values of `vrs` of the given types into `out` via `put`.
+    /// Read the values of `vrs` of type `ty` into `out` via `put`.
     fn get_values(
         &mut self,
         function: &str,
         vrs: &[u32],
-        types: &[VarType],
-        mut put: impl FnMut(usize, f64),
+        ty: VarType,
+        mut put: impl FnMut(usize, f64, &Variable),
     ) -> Status {
         if !self.allowed(function, state::GET_VALUES) {
             return Status::Error;
@@ -431,8 +530,8 @@ impl Instance {
         // indices: reading values must not allocate.
         let mut reads_outputs = false;
         for &r in vrs {
-            match self.lookup(function, r, types) {
-                Ok(i) => reads_outputs |= table().variables()[i].causality == Causality::Output,
+            match self.lookup(function, r, ty) {
+                Ok(v) => reads_outputs |= v.causality == Causality::Output,
                 Err(s) => return s,
             }
         }
@@ -447,9 +546,10 @@ impl Instance {
                 return s;
             }
         }
+        let t = self.def.variables();
         for (k, &r) in vrs.iter().enumerate() {
-            if let Some(i) = table().position(r) {
-                put(k, self.values.as_slice()[i]);
+            if let Some(v) = t.get(r) {
+                put(k, self.values.get(r), v);
             }
         }
         Status::Ok
@@ -457,39 +557,43 @@ impl Instance {
 
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_values("fmi2GetReal", vrs, &[VarType::Real], |k, x| out[k] = x)
+        self.get_values("fmi2GetReal", vrs, VarType::Real, |k, x, _| out[k] = x)
     }
 
-    /// `fmi2GetInteger` (Integer and Enumeration variables).
+    /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get_values(
-            "fmi2GetInteger",
-            vrs,
-            &[VarType::Integer, VarType::Enumeration],
-            |k, x| out[k] = x as i32,
-        )
+        self.get_values("fmi2GetInteger", vrs, VarType::Integer, |k, x, _| {
+            out[k] = x as i32
+        })
     }
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get_values("fmi2GetBoolean", vrs, &[VarType::Boolean], |k, x| {
+        self.get_values("fmi2GetBoolean", vrs, VarType::Boolean, |k, x, _| {
             out[k] = if x != 0.0 { fmi2True } else { fmi2False }
         })
     }
 
-    /// `fmi2GetString`: there are no String variables.
-    pub fn get_string(&mut self, vrs: &[u32]) -> Status {
-        self.get_values("fmi2GetString", vrs, &[], |_, _| {})
+    /// `fmi2GetString`: a pointer to the static text of the current choice
+    /// (valid as long as the library is loaded).
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [*const c_char]) -> Status {
+        self.get_values("fmi2GetString", vrs, VarType::String, |k, x, v| {
+            out[k] = v
+                .choices
+                .get(x as usize)
+                .map_or(c"".as_ptr(), |c| c.as_ptr())
+        })
     }
 
-    /// Set `vrs` to the values `val(0..vrs.len())` (as `f64`): every value is
-    /// checked first, and on any error nothing is changed. Allocation-free.
+    /// Set `vrs` of type `ty` to the values `val(0..vrs.len())` (as `f64`):
+    /// every value is checked first, and on any error nothing is changed.
+    /// Allocation-free.
     fn set_values(
         &mut self,
         function: &str,
         vrs: &[u32],
         val: impl Fn(usize) -> f64,
-        types: &[VarType],
+        ty: VarType,
     ) -> Status {
         if !self.allowed(function, state::SET_REAL) {
             return Status::Error;
@@ -504,11 +608,10 @@ impl Instance {
         let mut params = false;
         let mut inputs = false;
         for (k, &r) in vrs.iter().enumerate() {
-            let i = match self.lookup(function, r, types) {
-                Ok(i) => i,
+            let v = match self.lookup(function, r, ty) {
+                Ok(v) => v,
                 Err(s) => return s,
             };
-            let v = &table().variables()[i];
             if let Err(why) = v.settable_in(self.state) {
                 return self.error(&format!("{function}: {why}"));
             }
@@ -528,9 +631,7 @@ impl Instance {
                 .copy_from_slice(self.values.as_slice());
         }
         for (k, &r) in vrs.iter().enumerate() {
-            if let Some(i) = table().position(r) {
-                self.values.as_mut_slice()[i] = val(k);
-            }
+            self.values.set(r, val(k));
         }
         self.outputs_fresh = false;
         match self.state {
@@ -547,7 +648,7 @@ impl Instance {
                     }
                 }
                 if inputs {
-                    m.set_command(&self.values);
+                    m.set_inputs(&self.values);
                 }
             }
             _ => self.model = None,
@@ -557,16 +658,16 @@ impl Instance {
 
     /// `fmi2SetReal`.
     pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
-        self.set_values("fmi2SetReal", vrs, |k| vals[k], &[VarType::Real])
+        self.set_values("fmi2SetReal", vrs, |k| vals[k], VarType::Real)
     }
 
-    /// `fmi2SetInteger` (Integer and Enumeration variables).
+    /// `fmi2SetInteger`.
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
         self.set_values(
             "fmi2SetInteger",
             vrs,
             |k| f64::from(vals[k]),
-            &[VarType::Integer, VarType::Enumeration],
+            VarType::Integer,
         )
     }
 
@@ -576,13 +677,44 @@ impl Instance {
             "fmi2SetBoolean",
             vrs,
             |k| f64::from(u8::from(vals[k] != 0)),
-            &[VarType::Boolean],
+            VarType::Boolean,
         )
     }
 
-    /// `fmi2SetString`: there are no String variables.
-    pub fn set_string(&mut self, vrs: &[u32]) -> Status {
-        self.set_values("fmi2SetString", vrs, |_| 0.0, &[])
+    /// `fmi2SetString`: `texts[k]` (without its NUL; `None` for a NULL
+    /// pointer) must be one of the choices of `vrs[k]`.
+    pub fn set_string(&mut self, vrs: &[u32], texts: &[Option<&[u8]>]) -> Status {
+        const F: &str = "fmi2SetString";
+        if !self.allowed(F, state::SET_OTHER) {
+            return Status::Error;
+        }
+        for (&r, text) in vrs.iter().zip(texts) {
+            let v = match self.lookup(F, r, VarType::String) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            let Some(text) = text else {
+                return self.error(&format!("{F}: the value of `{}` is NULL", v.name));
+            };
+            if let Err(why) = v.choice_index(text) {
+                return self.error(&format!("{F}: {why}; the value was not set"));
+            }
+        }
+        let t = self.def.variables();
+        let index = |k: usize| {
+            let v = &t.variables()[vrs[k] as usize];
+            texts[k].and_then(|s| v.choice_index(s).ok()).unwrap_or(0) as f64
+        };
+        // Computed before the borrow of `self` for the set.
+        let mut idx = [0.0f64; 64];
+        if vrs.len() <= idx.len() {
+            for (k, x) in idx.iter_mut().enumerate().take(vrs.len()) {
+                *x = index(k);
+            }
+            return self.set_values(F, vrs, |k| idx[k], VarType::String);
+        }
+        let all: Vec<f64> = (0..vrs.len()).map(index).collect();
+        self.set_values(F, vrs, |k| all[k], VarType::String)
     }
 
     // ---- stepping ----
@@ -596,35 +728,47 @@ impl Instance {
             format!("fmi2DoStep(currentCommunicationPoint={tc}, communicationStepSize={h})")
         });
         let t = self.time();
+        let (tc_, h_) = (Num(tc), Num(h));
         if !(tc.is_finite() && (tc - t).abs() <= time_tolerance(t)) {
             return self.error(&format!(
-                "fmi2DoStep: currentCommunicationPoint = {tc} is not the FMU's time {t}"
+                "fmi2DoStep: currentCommunicationPoint = {tc_} is not the FMU's time {t}"
             ));
         }
-        if !(h.is_finite() && h > 0.0) {
+        if !(h.is_finite() && h > 0.0 && (tc + h).is_finite()) {
             return self.error(&format!(
-                "fmi2DoStep: communicationStepSize must be finite and > 0, got {h}"
+                "fmi2DoStep: communicationStepSize must be finite and > 0, got {h_}"
             ));
         }
         if let Some(stop) = self.stop_time {
             if tc + h > stop + time_tolerance(stop) {
                 return self.error(&format!(
                     "fmi2DoStep: the step to {} goes past the stop time {stop}",
-                    tc + h
+                    Num(tc + h)
                 ));
             }
         }
         // Build the model if parameters were set. The outputs at the step's
-        // start are needed only for the event message (k before the step):
-        // otherwise inputs set since the last step would have them
-        // recomputed for nothing.
-        if (self.model.is_none() || self.events_on()) && self.refresh("fmi2DoStep") != Status::Ok {
+        // start are needed only for the events (before the step): otherwise
+        // inputs set since the last step would have them recomputed for
+        // nothing.
+        let events = self.events_on();
+        if (self.model.is_none() || events) && self.refresh("fmi2DoStep") != Status::Ok {
             return Status::Error;
         }
-        let k_before = self.values.get(vr::K);
         let target = tc + h - self.start_time;
         let m = self.model.as_mut().expect("a model in StepComplete");
-        if let Err(e) = m.do_step_until(&self.values, target) {
+        if let Err(why) = m.check_step(target) {
+            return self.error(&format!(
+                "fmi2DoStep: the step from {tc_} by {h_} s is refused: {why}"
+            ));
+        }
+        if events {
+            self.before
+                .as_mut_slice()
+                .copy_from_slice(self.values.as_slice());
+        }
+        let m = self.model.as_mut().expect("a model in StepComplete");
+        if let Err(e) = m.do_step(&self.values, target) {
             self.state = MachineState::Error;
             self.outputs_fresh = false;
             return self.error(&format!(
@@ -635,28 +779,16 @@ impl Instance {
         self.outputs_fresh = false;
         if self.refresh("fmi2DoStep") != Status::Ok {
             self.state = MachineState::Error;
-            return Status::Error;
+            return self.error(
+                "fmi2DoStep: the instance is now in the Error state (fmi2SetFMUstate, fmi2Reset or fmi2FreeInstance)",
+            );
         }
-        if self.events_on() {
-            let k = self.values.get(vr::K);
-            if (k > 0.0) != (k_before > 0.0) {
-                let msg = if k > 0.0 {
-                    format!(
-                        "t = {:.6} s: rho = {:.6} fell below rho_bar = {}: the singularity avoidance is active (k > 0)",
-                        self.time(),
-                        self.values.get(vr::RHO),
-                        self.values.get(vr::RHO_BAR)
-                    )
-                } else {
-                    format!(
-                        "t = {:.6} s: rho = {:.6} is back above rho_bar = {} (k = 0)",
-                        self.time(),
-                        self.values.get(vr::RHO),
-                        self.values.get(vr::RHO_BAR)
-                    )
-                };
-                self.log(Status::Ok, Category::Events, &msg);
-            }
+        if events {
+            let m = self.model.as_ref().expect("stepped");
+            let t = self.time();
+            m.events(&self.before, &self.values, t, &mut |msg| {
+                self.log(Status::Ok, Category::Events, msg)
+            });
         }
         Status::Ok
     }
@@ -777,245 +909,261 @@ impl Instance {
         ))
     }
 
-    // ---- FMU state ----
+    // ---- FMU states ----
 
-    /// `fmi2GetFMUstate`: a snapshot of everything.
-    pub fn get_fmu_state(&mut self) -> Result<Snapshot, Status> {
+    /// The snapshot of the current state.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            state: self.state,
+            values: self.values.clone(),
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            model: self.model.as_ref().map(|m| {
+                let mut b = Vec::new();
+                m.save_state(&mut b);
+                b
+            }),
+        }
+    }
+
+    /// The FMU state behind the handle `p`, if this instance handed it out
+    /// and has not freed it (found by address: `p` is never dereferenced).
+    pub fn fmu_state(&self, p: fmi2FMUstate) -> Option<&Snapshot> {
+        self.fmu_states
+            .iter()
+            .find(|s| std::ptr::eq(&***s, p as *const Snapshot))
+            .map(|s| &**s)
+    }
+
+    /// Number of FMU states this instance holds.
+    pub fn n_fmu_states(&self) -> usize {
+        self.fmu_states.len()
+    }
+
+    /// Store `snap` in the FMU state `existing` if it is one of this
+    /// instance's, else in a new one; returns its handle.
+    fn store(&mut self, existing: fmi2FMUstate, snap: Snapshot) -> fmi2FMUstate {
+        let slot = self
+            .fmu_states
+            .iter_mut()
+            .find(|s| std::ptr::eq(&***s, existing as *const Snapshot));
+        match slot {
+            Some(s) => {
+                **s = snap;
+                &mut **s as *mut Snapshot as fmi2FMUstate
+            }
+            None => {
+                let mut b = Box::new(snap);
+                let p = &mut *b as *mut Snapshot as fmi2FMUstate;
+                self.fmu_states.push(b);
+                p
+            }
+        }
+    }
+
+    /// `fmi2GetFMUstate`: save everything into `existing` (when it is one of
+    /// this instance's states) or a new state; returns its handle.
+    pub fn get_fmu_state(&mut self, existing: fmi2FMUstate) -> Result<fmi2FMUstate, Status> {
         if !self.allowed("fmi2GetFMUstate", state::FMU_STATE) {
             return Err(Status::Error);
         }
         self.log_call(|| format!("fmi2GetFMUstate() at t = {}", self.time()));
-        Ok(Snapshot::new(
-            self.state,
-            self.values.clone(),
-            self.start_time,
-            self.stop_time,
-            self.model.as_ref().map(|m| m.snapshot()),
-        ))
+        let snap = self.snapshot();
+        Ok(self.store(existing, snap))
     }
 
-    /// `fmi2SetFMUstate`: continue from `s` (made by this or another instance of
-    /// this FMU). On error nothing changes.
+    /// `fmi2FreeFMUstate`: release a state of this instance (NULL is fine).
+    pub fn free_fmu_state(&mut self, p: fmi2FMUstate) -> Status {
+        if !self.allowed("fmi2FreeFMUstate", state::FMU_STATE) {
+            return Status::Error;
+        }
+        if p.is_null() {
+            return Status::Ok;
+        }
+        match self
+            .fmu_states
+            .iter()
+            .position(|s| std::ptr::eq(&**s, p as *const Snapshot))
+        {
+            Some(i) => {
+                self.fmu_states.swap_remove(i);
+                Status::Ok
+            }
+            None => self.error(
+                "fmi2FreeFMUstate: *FMUstate is not a state of this instance (or already freed)",
+            ),
+        }
+    }
+
+    /// `fmi2SetFMUstate` from the handle `p`.
+    pub fn set_fmu_state_handle(&mut self, p: fmi2FMUstate) -> Status {
+        if !self.allowed("fmi2SetFMUstate", state::FMU_STATE) {
+            return Status::Error;
+        }
+        let Some(i) = self
+            .fmu_states
+            .iter()
+            .position(|s| std::ptr::eq(&**s, p as *const Snapshot))
+        else {
+            return self.error(
+                "fmi2SetFMUstate: FMUstate is NULL or not a state of this instance (or freed)",
+            );
+        };
+        // Taken out for the restore (which borrows the instance), put back.
+        let s = self.fmu_states.swap_remove(i);
+        let status = self.set_fmu_state(&s);
+        self.fmu_states.push(s);
+        status
+    }
+
+    /// `fmi2SetFMUstate`: continue from `s`. Everything in it is checked as if
+    /// the host had set it: the machine state must be one this FMU can be in
+    /// (with a model state exactly when it has a running model), every value
+    /// must pass the table's checks and the model's validation, and the model
+    /// state the model's restore. On error nothing changes.
     pub fn set_fmu_state(&mut self, s: &Snapshot) -> Status {
         if !self.allowed("fmi2SetFMUstate", state::FMU_STATE) {
             return Status::Error;
         }
         self.log_call(|| "fmi2SetFMUstate()".into());
-        let model = match &s.model {
-            Some(ms) => {
-                let built = FmuModel::new(&s.values).and_then(|mut m| m.restore(ms).map(|_| m));
-                match built {
-                    Ok(m) => Some(m),
-                    Err(e) => {
-                        return self.error(&format!(
-                            "fmi2SetFMUstate: the saved state cannot be restored: {e}"
-                        ))
-                    }
-                }
+        match self.restored(s) {
+            Ok(model) => {
+                self.state = s.state;
+                self.values
+                    .as_mut_slice()
+                    .copy_from_slice(s.values.as_slice());
+                self.start_time = s.start_time;
+                self.stop_time = s.stop_time;
+                self.outputs_fresh =
+                    matches!(s.state, MachineState::Terminated | MachineState::Error);
+                self.model = model;
+                Status::Ok
             }
-            None => None,
+            Err(e) => self.error(&format!(
+                "fmi2SetFMUstate: the saved state cannot be restored: {e}; nothing changed"
+            )),
+        }
+    }
+
+    /// The model a saved state continues with, after checking all of it.
+    fn restored(&self, s: &Snapshot) -> Result<Option<Box<dyn Model>>, String> {
+        use MachineState as M;
+        let needs_model = match s.state {
+            M::Instantiated => Some(false),
+            M::StepComplete | M::Terminated => Some(true),
+            M::InitializationMode | M::Error => None,
+            M::StepInProgress | M::StepFailed | M::StepCanceled => {
+                return Err(format!(
+                    "machine state {} is never entered by this FMU",
+                    s.state.name()
+                ))
+            }
         };
-        self.state = s.state;
-        self.values = s.values.clone();
-        self.start_time = s.start_time;
-        self.stop_time = s.stop_time;
-        self.outputs_fresh = !matches!(
-            s.state,
-            MachineState::Instantiated
-                | MachineState::InitializationMode
-                | MachineState::StepComplete
-        );
-        self.model = if s.state == MachineState::InitializationMode
-            || s.state == MachineState::Instantiated
-        {
-            None
-        } else {
-            model
+        if let Some(needed) = needs_model {
+            if needed != s.model.is_some() {
+                return Err(format!(
+                    "a state saved in {} {} a model state",
+                    s.state.name(),
+                    if needed { "has" } else { "has no" }
+                ));
+            }
+        }
+        if !s.start_time.is_finite() {
+            return Err(format!("start time {:e} is not finite", s.start_time));
+        }
+        if let Some(stop) = s.stop_time {
+            if !(stop.is_finite() && stop >= s.start_time) {
+                return Err(format!(
+                    "stop time {stop:e} is not finite and >= the start time"
+                ));
+            }
+        }
+        let t = self.def.variables();
+        t.check_values(&s.values)?;
+        let Some(bytes) = &s.model else {
+            return Ok(None);
         };
+        self.def.validate(&s.values)?;
+        let mut m = self.def.initialize(&s.values).map_err(|e| e.to_string())?;
+        m.restore_state(bytes)?;
+        if let Some(stop) = s.stop_time {
+            let t_abs = s.start_time + m.time();
+            if t_abs.is_nan() || t_abs > stop + time_tolerance(stop) {
+                return Err(format!("its time {t_abs:e} is past its stop time {stop}"));
+            }
+        }
+        Ok(match s.state {
+            M::InitializationMode => None,
+            _ => Some(m),
+        })
+    }
+
+    /// `fmi2SerializedFMUstateSize`.
+    pub fn serialized_size(&self, p: fmi2FMUstate) -> Result<usize, Status> {
+        const F: &str = "fmi2SerializedFMUstateSize";
+        if !self.allowed(F, state::FMU_STATE) {
+            return Err(Status::Error);
+        }
+        self.fmu_state(p)
+            .map(Snapshot::serialized_len)
+            .ok_or_else(|| {
+                self.error(&format!(
+                    "{F}: FMUstate is NULL or not a state of this instance"
+                ))
+            })
+    }
+
+    /// `fmi2SerializeFMUstate` into `out` (of the size given by
+    /// [`Instance::serialized_size`]).
+    pub fn serialize(&self, p: fmi2FMUstate, out: Option<&mut [u8]>) -> Status {
+        const F: &str = "fmi2SerializeFMUstate";
+        if !self.allowed(F, state::FMU_STATE) {
+            return Status::Error;
+        }
+        let Some(s) = self.fmu_state(p) else {
+            return self.error(&format!(
+                "{F}: FMUstate is NULL or not a state of this instance"
+            ));
+        };
+        let Some(out) = out else {
+            return self.error(&format!("{F}: argument serializedState must not be NULL"));
+        };
+        if out.len() != s.serialized_len() {
+            return self.error(&format!(
+                "{F}: size = {}, but the state takes {} bytes (fmi2SerializedFMUstateSize)",
+                out.len(),
+                s.serialized_len()
+            ));
+        }
+        out.copy_from_slice(&s.to_bytes(self.guid_hash));
         Status::Ok
     }
 
-    /// Check that a function on an FMU state may be called now.
-    pub fn state_call_allowed(&self, function: &str) -> bool {
-        self.allowed(function, state::FMU_STATE)
-    }
-
-    /// `fmi2DeSerializeFMUstate`: parse a serialized state.
-    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Snapshot, Status> {
+    /// `fmi2DeSerializeFMUstate`: parse a serialized state into `existing`
+    /// (when it is one of this instance's) or a new state. The blob's framing
+    /// is checked here, its contents by `fmi2SetFMUstate`.
+    pub fn deserialize(
+        &mut self,
+        bytes: &[u8],
+        existing: fmi2FMUstate,
+    ) -> Result<fmi2FMUstate, Status> {
         if !self.allowed("fmi2DeSerializeFMUstate", state::FMU_STATE) {
             return Err(Status::Error);
         }
         self.log_call(|| format!("fmi2DeSerializeFMUstate({} bytes)", bytes.len()));
-        Snapshot::from_bytes(bytes)
-            .map_err(|e| self.error(&format!("fmi2DeSerializeFMUstate: refused: {e}")))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::resolver::Scheme;
-
-    fn capture() -> Instance {
-        Instance::new("test", Logger::Capture(Default::default()), false)
-    }
-
-    fn started() -> Instance {
-        let mut i = capture();
-        assert_eq!(i.setup_experiment(0.0, Some(12.0)), Status::Ok);
-        assert_eq!(i.enter_initialization_mode(), Status::Ok);
-        assert_eq!(i.exit_initialization_mode(), Status::Ok);
-        i
-    }
-
-    fn last_error(i: &Instance) -> String {
-        i.captured()
-            .iter()
-            .rev()
-            .find(|r| r.status == Status::Error)
-            .map(|r| r.message.clone())
-            .unwrap_or_default()
-    }
-
-    #[test]
-    fn a_call_in_the_wrong_state_is_an_illegal_call_sequence_and_changes_nothing() {
-        let mut i = capture();
-        assert_eq!(i.do_step(0.0, 0.01), Status::Error);
-        assert!(last_error(&i).starts_with("Illegal call sequence: fmi2DoStep"));
-        assert_eq!(i.state(), MachineState::Instantiated);
-        let mut out = [0.0];
-        assert_eq!(i.get_real(&[vr::RHO], &mut out), Status::Error);
-        assert_eq!(i.exit_initialization_mode(), Status::Error);
-        assert_eq!(i.cancel_step(), Status::Error);
-        // Still usable.
-        assert_eq!(i.enter_initialization_mode(), Status::Ok);
-        assert_eq!(i.exit_initialization_mode(), Status::Ok);
-        assert_eq!(i.do_step(0.0, 0.01), Status::Ok);
-    }
-
-    #[test]
-    fn refused_values_are_logged_and_leave_the_instance_usable() {
-        let mut i = started();
-        assert_eq!(i.set_real(&[vr::CMD], &[f64::NAN]), Status::Error);
-        assert!(last_error(&i).contains("finite"));
-        assert_eq!(i.set_real(&[vr::R], &[2.0]), Status::Error);
-        assert!(last_error(&i).contains("fixed parameter"));
-        assert_eq!(i.set_real(&[vr::RHO_BAR], &[-1.0]), Status::Error);
-        assert_eq!(i.set_real(&[vr::RHO], &[1.0]), Status::Error);
-        assert_eq!(i.set_real(&[9999], &[1.0]), Status::Error);
-        assert!(last_error(&i).contains("unknown value reference 9999"));
-        assert_eq!(i.set_integer(&[vr::SCHEME], &[17]), Status::Error);
-        assert_eq!(i.set_real(&[vr::SCHEME], &[1.0]), Status::Error);
-        assert_eq!(i.state(), MachineState::StepComplete);
-        assert_eq!(i.do_step(0.0, 0.01), Status::Ok);
-        // A tunable parameter at a communication point is accepted.
-        assert_eq!(i.set_real(&[vr::RHO_BAR], &[1.5]), Status::Ok);
-        assert_eq!(i.do_step(0.01, 0.01), Status::Ok);
-    }
-
-    #[test]
-    fn an_atomic_set_changes_nothing_when_one_value_is_bad() {
-        let mut i = capture();
-        assert_eq!(i.set_real(&[vr::R, vr::DT], &[2.0, -1.0]), Status::Error);
-        assert_eq!(i.values().get(vr::R), 1.0);
-    }
-
-    #[test]
-    fn inconsistent_parameters_keep_initialization_mode() {
-        let mut i = capture();
-        i.enter_initialization_mode();
-        // Two waypoints at the same place are fine, but a zero-length arm is
-        // refused by the range; an n_waypoints beyond 8 by the maximum.
-        assert_eq!(i.set_integer(&[vr::N_WAYPOINTS], &[9]), Status::Error);
-        assert_eq!(i.set_real(&[vr::LINK], &[0.0]), Status::Error);
-        assert_eq!(i.exit_initialization_mode(), Status::Ok);
-    }
-
-    #[test]
-    fn debug_logging_accepts_declared_categories_only() {
-        let mut i = capture();
-        assert_eq!(i.set_debug_logging(true, &["logCalls"]), Status::Ok);
-        assert_eq!(i.set_debug_logging(true, &["logNonsense"]), Status::Error);
-        assert!(last_error(&i).contains("unknown log category `logNonsense`"));
-        i.enter_initialization_mode();
-        assert!(i
-            .captured()
-            .iter()
-            .any(|r| r.category == "logCalls" && r.message == "fmi2EnterInitializationMode()"));
-    }
-
-    #[test]
-    fn reset_then_rerun_is_the_first_run() {
-        let run = |i: &mut Instance| {
-            let mut v = [0.0; 2];
-            for n in 0..200 {
-                assert_eq!(i.do_step(n as f64 * 0.01, 0.01), Status::Ok);
-            }
-            i.get_real(&[vr::Q, vr::RHO], &mut v);
-            v.map(f64::to_bits)
-        };
-        let mut i = capture();
-        i.set_integer(&[vr::SCHEME], &[Scheme::RobustTaskPriority as i32]);
-        i.enter_initialization_mode();
-        i.exit_initialization_mode();
-        let first = run(&mut i);
-        assert_eq!(i.reset(), Status::Ok);
-        assert_eq!(i.values().get(vr::SCHEME), Scheme::Dexterous as u32 as f64);
-        i.set_integer(&[vr::SCHEME], &[Scheme::RobustTaskPriority as i32]);
-        i.enter_initialization_mode();
-        i.exit_initialization_mode();
-        assert_eq!(run(&mut i), first);
-    }
-
-    #[test]
-    fn stepping_past_the_stop_time_or_from_the_wrong_time_is_refused() {
-        let mut i = started();
-        assert_eq!(i.do_step(0.5, 0.01), Status::Error);
-        assert!(last_error(&i).contains("is not the FMU's time"));
-        assert_eq!(i.do_step(0.0, 13.0), Status::Error);
-        assert_eq!(i.do_step(0.0, 0.0), Status::Error);
-        assert_eq!(i.state(), MachineState::StepComplete);
-    }
-
-    #[test]
-    fn unsupported_functions_say_so() {
-        let mut i = started();
-        assert_eq!(i.get_directional_derivative(), Status::Error);
-        assert!(last_error(&i).contains("not supported"));
-        assert_eq!(i.set_real_input_derivatives(), Status::Error);
-        assert_eq!(i.get_real_output_derivatives(), Status::Error);
-        let mut t = -1.0;
-        assert_eq!(
-            i.get_real_status(fmi2LastSuccessfulTime, &mut t),
-            Status::Ok
-        );
-        assert_eq!(t, 0.0);
-        assert_eq!(i.get_status(fmi2DoStepStatus), Status::Discard);
-    }
-
-    #[test]
-    fn fmu_state_restores_into_another_instance() {
-        let mut a = started();
-        for n in 0..100 {
-            a.do_step(n as f64 * 0.01, 0.01);
+        match Snapshot::from_bytes(bytes, self.guid_hash, self.table().len()) {
+            Ok(s) => Ok(self.store(existing, s)),
+            Err(e) => Err(self.error(&format!("fmi2DeSerializeFMUstate: refused: {e}"))),
         }
-        let s = a.get_fmu_state().unwrap();
-        let bytes = s.to_bytes();
-        let mut b = capture();
-        let s2 = b.deserialize(&bytes).unwrap();
-        assert_eq!(b.set_fmu_state(&s2), Status::Ok);
-        assert_eq!(b.state(), MachineState::StepComplete);
-        for n in 100..200 {
-            assert_eq!(a.do_step(n as f64 * 0.01, 0.01), Status::Ok);
-            assert_eq!(b.do_step(n as f64 * 0.01, 0.01), Status::Ok);
-        }
-        let (mut x, mut y) = ([0.0; 3], [0.0; 3]);
-        a.get_real(&[vr::Q, vr::RHO, vr::QDOT_REF + 3], &mut x);
-        b.get_real(&[vr::Q, vr::RHO, vr::QDOT_REF + 3], &mut y);
-        assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
-        let mut bad = bytes.clone();
-        bad[8] = 9;
-        assert!(b.deserialize(&bad).is_err());
-        assert!(last_error(&b).contains("refused"));
+    }
+
+    /// The serialized form of the current state (for tests and tools).
+    pub fn serialize_now(&self) -> Vec<u8> {
+        self.snapshot().to_bytes(self.guid_hash)
+    }
+
+    /// The hash of the GUID written into serialized states.
+    pub fn guid_hash(&self) -> u64 {
+        self.guid_hash
     }
 }

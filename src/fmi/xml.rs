@@ -1,36 +1,22 @@
-//! `modelDescription.xml`, generated from the variable table
-//! ([`super::variables`]). The committed copy at the repository root is checked
-//! against the table by a test that parses it (quick-xml + serde) and compares
-//! every attribute, and then the whole text.
+//! `modelDescription.xml` of any model, generated from its
+//! [`ModelDefinition`]: names, capabilities, units, log categories, default
+//! experiment, the variable table and the model structure. The committed copy
+//! of the default whole-loop FMU at the repository root is checked against it
+//! by a test (`crate::fmus`).
 //!
 //! The GUID is a hash of the description itself (rendered with a placeholder
-//! GUID), so any change of a variable, unit or capability changes it, and a
-//! binary never accepts a modelDescription.xml of another version.
+//! GUID) and of the FMU's structure file, so any change of a variable, unit,
+//! capability or structure (an arm of other links) changes it, and a binary
+//! never accepts a modelDescription.xml, or a saved state, of another build or
+//! structure.
 
 use std::fmt::Write as _;
-use std::sync::OnceLock;
 
-use crate::cli::CaseStudy;
-use crate::resolver::Scheme;
-
-use super::variables::{table, Causality, Feedthrough, VarType, Variable, LOG_CATEGORIES, UNITS};
-
-/// `modelIdentifier`: the binary is `binaries/linux64/urvm.so`.
-pub const MODEL_IDENTIFIER: &str = "urvm";
-/// `modelName`.
-pub const MODEL_NAME: &str = "urvm";
-/// Communication step of the default experiment (s); the internal step `dt`
-/// (1 ms) subdivides it.
-pub const DEFAULT_STEP: f64 = 0.01;
+use super::instance::log_categories;
+use super::model::ModelDefinition;
+use super::variables::{Causality, VarType, Variable};
 
 const GUID_PLACEHOLDER: &str = "{00000000-0000-0000-0000-000000000000}";
-
-/// Start and stop time of the default experiment: the case study (10 s of
-/// trajectory and 2 s of hold).
-pub fn default_experiment() -> (f64, f64, f64) {
-    let cs = CaseStudy::default();
-    (0.0, cs.duration + cs.hold, DEFAULT_STEP)
-}
 
 /// FNV-1a, 64 bit, from `basis`.
 pub fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
@@ -45,42 +31,27 @@ pub fn fnv1a(bytes: &[u8], basis: u64) -> u64 {
 /// The standard FNV-1a offset basis.
 pub const FNV_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
 
-/// The FMU's GUID, `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`.
-pub fn guid() -> &'static str {
-    static GUID: OnceLock<String> = OnceLock::new();
-    GUID.get_or_init(|| {
-        let text = render(GUID_PLACEHOLDER);
-        let a = fnv1a(text.as_bytes(), FNV_BASIS);
-        let b = fnv1a(text.as_bytes(), FNV_BASIS ^ 0x9e37_79b9_7f4a_7c15);
-        let hex = format!("{a:016x}{b:016x}");
-        format!(
-            "{{{}-{}-{}-{}-{}}}",
-            &hex[0..8],
-            &hex[8..12],
-            &hex[12..16],
-            &hex[16..20],
-            &hex[20..32]
-        )
-    })
+/// The GUID of the FMU of `def`, `{xxxxxxxx-xxxx-xxxx-xxxx-xxxxxxxxxxxx}`: a
+/// hash of its description and structure.
+pub fn guid_of(def: &dyn ModelDefinition) -> String {
+    let mut text = render(def, GUID_PLACEHOLDER);
+    text.push_str(&def.structure().to_text());
+    let a = fnv1a(text.as_bytes(), FNV_BASIS);
+    let b = fnv1a(text.as_bytes(), FNV_BASIS ^ 0x9e37_79b9_7f4a_7c15);
+    let hex = format!("{a:016x}{b:016x}");
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    )
 }
 
-/// The text of modelDescription.xml.
-pub fn model_description() -> String {
-    render(guid())
-}
-
-/// One-line descriptions of the schemes (the Enumeration items).
-pub fn scheme_description(s: Scheme) -> &'static str {
-    match s {
-        Scheme::MinNorm => "Eq. 2: weighted minimum norm",
-        Scheme::ProjectedGradient => "Eq. 4: projected gradient ascending the mobility index",
-        Scheme::TaskPriority => "Eq. 10: task priority, closed loop",
-        Scheme::RobustTaskPriority => "Eq. 16: singularity-robust task priority, closed loop",
-        Scheme::Dexterous => "Eq. 19 as printed: dexterous task priority",
-        Scheme::DexterousStrict => {
-            "Eq. 19 with strict station keeping and a continuous switch (see src/resolver.rs)"
-        }
-    }
+/// The text of modelDescription.xml of `def`.
+pub fn model_description(def: &dyn ModelDefinition) -> String {
+    render(def, &guid_of(def))
 }
 
 fn esc(s: &str) -> String {
@@ -104,41 +75,48 @@ pub fn fmt_real(x: f64) -> String {
     format!("{x:?}")
 }
 
-/// The start value as written in the XML, by type.
+/// A value as written in the XML, by type (a String's choice by name).
 pub fn fmt_start(v: &Variable, x: f64) -> String {
     match v.ty {
         VarType::Real => fmt_real(x),
-        VarType::Integer | VarType::Enumeration => format!("{}", x as i64),
+        VarType::Integer => format!("{}", x as i64),
         VarType::Boolean => (if x != 0.0 { "true" } else { "false" }).to_string(),
+        VarType::String => v
+            .choices
+            .get(x as usize)
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default(),
     }
 }
 
-fn render(guid: &str) -> String {
-    let t = table();
-    let (start, stop, step) = default_experiment();
+fn render(def: &dyn ModelDefinition, guid: &str) -> String {
+    let info = def.info();
+    let t = def.variables();
+    let (start, stop, step) = info.default_experiment;
     let mut x = String::new();
     let w = &mut x;
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-    let _ = writeln!(w, "<!-- Generated by `urvm model-description` from the variable table in src/fmi/variables.rs: do not edit. -->");
+    let _ = writeln!(w, "<!-- Generated by `urvm model-description` from the model's variable table (src/fmus): do not edit. -->");
     let _ = writeln!(
         w,
         r#"<fmiModelDescription
   fmiVersion="2.0"
-  modelName="{MODEL_NAME}"
+  modelName="{}"
   guid="{guid}"
   description="{}"
   version="{}"
   generationTool="urvm {}"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">"#,
-        esc("Planar underwater vehicle-manipulator (3-link arm): dexterous task-priority redundancy resolution (CSME 2007, Eq. 19) and its baselines, in the loop of Fig. 3 with computed-torque control of the vehicle and arm dynamics"),
+        esc(&info.model_name),
+        esc(&info.description),
         env!("CARGO_PKG_VERSION"),
         env!("CARGO_PKG_VERSION"),
     );
     let _ = writeln!(
         w,
         r#"  <CoSimulation
-    modelIdentifier="{MODEL_IDENTIFIER}"
+    modelIdentifier="{}"
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
     canInterpolateInputs="false"
@@ -148,10 +126,11 @@ fn render(guid: &str) -> String {
     canNotUseMemoryManagementFunctions="true"
     canGetAndSetFMUstate="true"
     canSerializeFMUstate="true"
-    providesDirectionalDerivative="false"/>"#
+    providesDirectionalDerivative="false"/>"#,
+        esc(&info.model_identifier)
     );
     let _ = writeln!(w, "  <UnitDefinitions>");
-    for u in UNITS {
+    for u in info.units {
         let mut attrs = String::new();
         for (n, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
             if e != 0 {
@@ -167,27 +146,8 @@ fn render(guid: &str) -> String {
         );
     }
     let _ = writeln!(w, "  </UnitDefinitions>");
-    let _ = writeln!(w, "  <TypeDefinitions>");
-    let _ = writeln!(
-        w,
-        r#"    <SimpleType name="Scheme" description="Redundancy-resolution scheme; the item names are those of the urvm CLI and C API">
-      <Enumeration>"#
-    );
-    for s in Scheme::ALL {
-        let _ = writeln!(
-            w,
-            r#"        <Item name="{}" value="{}" description="{}"/>"#,
-            s.name(),
-            s as u32,
-            esc(scheme_description(s))
-        );
-    }
-    let _ = writeln!(
-        w,
-        "      </Enumeration>\n    </SimpleType>\n  </TypeDefinitions>"
-    );
     let _ = writeln!(w, "  <LogCategories>");
-    for (name, desc) in LOG_CATEGORIES {
+    for (name, desc) in log_categories(info.events_description) {
         let _ = writeln!(
             w,
             r#"    <Category name="{name}" description="{}"/>"#,
@@ -218,14 +178,11 @@ fn render(guid: &str) -> String {
         }
         let _ = writeln!(w, "{head}>");
         let mut el = format!("      <{}", v.ty.name());
-        if v.ty == VarType::Enumeration {
-            el.push_str(r#" declaredType="Scheme""#);
-        }
         if let Some(u) = v.unit {
             let _ = write!(el, r#" unit="{}""#, esc(u));
         }
         if let Some(s) = v.start {
-            let _ = write!(el, r#" start="{}""#, fmt_start(v, s));
+            let _ = write!(el, r#" start="{}""#, esc(&fmt_start(v, s)));
         }
         if let Some(m) = v.min {
             let _ = write!(el, r#" min="{}""#, fmt_start(v, m));
@@ -237,17 +194,14 @@ fn render(guid: &str) -> String {
     }
     let _ = writeln!(w, "  </ModelVariables>");
     let _ = writeln!(w, "  <ModelStructure>\n    <Outputs>");
-    let cmd_deps = command_dependencies();
     for (i, v) in t.variables().iter().enumerate() {
         if v.causality == Causality::Output {
-            let deps = match v.feedthrough {
-                Feedthrough::None => String::new(),
-                Feedthrough::Command => cmd_deps.clone(),
-            };
+            let deps: Vec<String> = v.depends.iter().map(|d| (d + 1).to_string()).collect();
             let _ = writeln!(
                 w,
-                r#"      <Unknown index="{}" dependencies="{deps}"/>"#,
-                i + 1
+                r#"      <Unknown index="{}" dependencies="{}"/>"#,
+                i + 1,
+                deps.join(" ")
             );
         }
     }
@@ -260,408 +214,4 @@ fn render(guid: &str) -> String {
     let _ = writeln!(w, "    </InitialUnknowns>\n  </ModelStructure>");
     let _ = writeln!(w, "</fmiModelDescription>");
     x
-}
-
-/// The 1-based indices of the command inputs `cmd.*`, space separated.
-fn command_dependencies() -> String {
-    table()
-        .variables()
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Input && v.name.starts_with("cmd."))
-        .map(|(i, _)| (i + 1).to_string())
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-#[cfg(test)]
-mod tests {
-    //! The committed modelDescription.xml against the table.
-
-    use super::*;
-    use crate::fmi::variables::{UnitDef, Variability};
-    use serde::Deserialize;
-
-    #[derive(Debug, Deserialize)]
-    struct Md {
-        #[serde(rename = "@fmiVersion")]
-        fmi_version: String,
-        #[serde(rename = "@modelName")]
-        model_name: String,
-        #[serde(rename = "@guid")]
-        guid: String,
-        #[serde(rename = "@variableNamingConvention")]
-        naming: String,
-        #[serde(rename = "CoSimulation")]
-        co_simulation: Cs,
-        #[serde(rename = "UnitDefinitions")]
-        units: Units,
-        #[serde(rename = "TypeDefinitions")]
-        types: Types,
-        #[serde(rename = "LogCategories")]
-        log_categories: LogCategories,
-        #[serde(rename = "DefaultExperiment")]
-        experiment: Experiment,
-        #[serde(rename = "ModelVariables")]
-        variables: ModelVariables,
-        #[serde(rename = "ModelStructure")]
-        structure: ModelStructure,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Cs {
-        #[serde(rename = "@modelIdentifier")]
-        model_identifier: String,
-        #[serde(rename = "@canHandleVariableCommunicationStepSize")]
-        variable_step: bool,
-        #[serde(rename = "@canGetAndSetFMUstate")]
-        get_set_state: bool,
-        #[serde(rename = "@canSerializeFMUstate")]
-        serialize_state: bool,
-        #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
-        only_once: bool,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Units {
-        #[serde(rename = "Unit")]
-        units: Vec<Unit>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Unit {
-        #[serde(rename = "@name")]
-        name: String,
-        #[serde(rename = "BaseUnit")]
-        base: BaseUnit,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct BaseUnit {
-        #[serde(rename = "@kg", default)]
-        kg: i32,
-        #[serde(rename = "@m", default)]
-        m: i32,
-        #[serde(rename = "@s", default)]
-        s: i32,
-        #[serde(rename = "@rad", default)]
-        rad: i32,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Types {
-        #[serde(rename = "SimpleType")]
-        simple: Vec<SimpleType>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct SimpleType {
-        #[serde(rename = "@name")]
-        name: String,
-        #[serde(rename = "Enumeration")]
-        enumeration: Enumeration,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Enumeration {
-        #[serde(rename = "Item")]
-        items: Vec<Item>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Item {
-        #[serde(rename = "@name")]
-        name: String,
-        #[serde(rename = "@value")]
-        value: u32,
-        #[serde(rename = "@description")]
-        description: String,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct LogCategories {
-        #[serde(rename = "Category")]
-        categories: Vec<Category>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Category {
-        #[serde(rename = "@name")]
-        name: String,
-        #[serde(rename = "@description")]
-        description: String,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Experiment {
-        #[serde(rename = "@startTime")]
-        start: f64,
-        #[serde(rename = "@stopTime")]
-        stop: f64,
-        #[serde(rename = "@stepSize")]
-        step: f64,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct ModelVariables {
-        #[serde(rename = "ScalarVariable")]
-        vars: Vec<ScalarVariable>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct ScalarVariable {
-        #[serde(rename = "@name")]
-        name: String,
-        #[serde(rename = "@valueReference")]
-        vr: u32,
-        #[serde(rename = "@description")]
-        description: Option<String>,
-        #[serde(rename = "@causality")]
-        causality: Option<String>,
-        #[serde(rename = "@variability")]
-        variability: Option<String>,
-        #[serde(rename = "@initial")]
-        initial: Option<String>,
-        #[serde(rename = "Real")]
-        real: Option<TypeElement>,
-        #[serde(rename = "Integer")]
-        integer: Option<TypeElement>,
-        #[serde(rename = "Boolean")]
-        boolean: Option<TypeElement>,
-        #[serde(rename = "Enumeration")]
-        enumeration: Option<TypeElement>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct TypeElement {
-        #[serde(rename = "@declaredType")]
-        declared_type: Option<String>,
-        #[serde(rename = "@unit")]
-        unit: Option<String>,
-        #[serde(rename = "@start")]
-        start: Option<String>,
-        #[serde(rename = "@min")]
-        min: Option<String>,
-        #[serde(rename = "@max")]
-        max: Option<String>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct ModelStructure {
-        #[serde(rename = "Outputs")]
-        outputs: UnknownList,
-        #[serde(rename = "InitialUnknowns")]
-        initial_unknowns: UnknownList,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct UnknownList {
-        #[serde(rename = "Unknown")]
-        unknowns: Vec<Unknown>,
-    }
-
-    #[derive(Debug, Deserialize)]
-    struct Unknown {
-        #[serde(rename = "@index")]
-        index: usize,
-        #[serde(rename = "@dependencies")]
-        dependencies: Option<String>,
-    }
-
-    fn parse_value(v: &Variable, s: &str) -> f64 {
-        match v.ty {
-            VarType::Real => s.parse::<f64>().unwrap(),
-            VarType::Integer | VarType::Enumeration => s.parse::<i64>().unwrap() as f64,
-            VarType::Boolean => match s {
-                "true" => 1.0,
-                "false" => 0.0,
-                other => panic!("{}: Boolean start `{other}`", v.name),
-            },
-        }
-    }
-
-    fn same(a: Option<f64>, b: Option<f64>) -> bool {
-        match (a, b) {
-            (Some(x), Some(y)) => x.to_bits() == y.to_bits(),
-            (None, None) => true,
-            _ => false,
-        }
-    }
-
-    fn committed() -> String {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/modelDescription.xml");
-        std::fs::read_to_string(path).expect("modelDescription.xml at the repository root")
-    }
-
-    const REGENERATE: &str =
-        "regenerate it with `cargo run --release -- model-description --out modelDescription.xml`";
-
-    #[test]
-    fn committed_model_description_matches_the_variable_table() {
-        let md: Md = quick_xml::de::from_str(&committed()).expect("parse modelDescription.xml");
-        assert_eq!(md.fmi_version, "2.0");
-        assert_eq!(md.model_name, MODEL_NAME);
-        assert_eq!(md.guid, guid(), "GUID differs: {REGENERATE}");
-        assert_eq!(md.naming, "structured");
-        assert_eq!(md.co_simulation.model_identifier, MODEL_IDENTIFIER);
-        assert!(md.co_simulation.variable_step);
-        assert!(md.co_simulation.get_set_state);
-        assert!(md.co_simulation.serialize_state);
-        assert!(!md.co_simulation.only_once);
-
-        let units: Vec<UnitDef> = md
-            .units
-            .units
-            .iter()
-            .map(|u| UnitDef {
-                name: UNITS
-                    .iter()
-                    .find(|d| d.name == u.name)
-                    .unwrap_or_else(|| panic!("unit {} not in the table", u.name))
-                    .name,
-                kg: u.base.kg,
-                m: u.base.m,
-                s: u.base.s,
-                rad: u.base.rad,
-            })
-            .collect();
-        assert_eq!(units, UNITS, "UnitDefinitions differ: {REGENERATE}");
-
-        assert_eq!(md.types.simple.len(), 1);
-        assert_eq!(md.types.simple[0].name, "Scheme");
-        let items = &md.types.simple[0].enumeration.items;
-        assert_eq!(items.len(), Scheme::ALL.len());
-        for (item, s) in items.iter().zip(Scheme::ALL) {
-            assert_eq!(item.name, s.name());
-            assert_eq!(item.value, s as u32);
-            assert_eq!(item.description, scheme_description(s));
-        }
-
-        let cats: Vec<(&str, &str)> = md
-            .log_categories
-            .categories
-            .iter()
-            .map(|c| (c.name.as_str(), c.description.as_str()))
-            .collect();
-        assert_eq!(cats, LOG_CATEGORIES);
-
-        let (start, stop, step) = default_experiment();
-        assert_eq!(
-            (md.experiment.start, md.experiment.stop, md.experiment.step),
-            (start, stop, step)
-        );
-
-        let t = table();
-        assert_eq!(md.variables.vars.len(), t.len(), "{REGENERATE}");
-        for (x, v) in md.variables.vars.iter().zip(t.variables()) {
-            let ctx = format!("variable `{}` (vr {}): {REGENERATE}", v.name, v.vr);
-            assert_eq!(x.name, v.name, "{ctx}");
-            assert_eq!(x.vr, v.vr, "{ctx}");
-            assert_eq!(
-                x.description.as_deref(),
-                Some(v.description.as_str()),
-                "{ctx}"
-            );
-            assert_eq!(x.causality.as_deref(), Some(v.causality.name()), "{ctx}");
-            assert_eq!(
-                x.variability.as_deref(),
-                Some(v.variability.name()),
-                "{ctx}"
-            );
-            assert_eq!(x.initial.as_deref(), v.initial().map(|i| i.name()), "{ctx}");
-            let el = match v.ty {
-                VarType::Real => &x.real,
-                VarType::Integer => &x.integer,
-                VarType::Boolean => &x.boolean,
-                VarType::Enumeration => &x.enumeration,
-            };
-            let el = el
-                .as_ref()
-                .unwrap_or_else(|| panic!("{ctx}: no {} element", v.ty.name()));
-            let present = [&x.real, &x.integer, &x.boolean, &x.enumeration]
-                .iter()
-                .filter(|e| e.is_some())
-                .count();
-            assert_eq!(present, 1, "{ctx}");
-            assert_eq!(el.unit.as_deref(), v.unit, "{ctx}");
-            assert_eq!(
-                el.declared_type.as_deref(),
-                (v.ty == VarType::Enumeration).then_some("Scheme"),
-                "{ctx}"
-            );
-            assert!(
-                same(el.start.as_deref().map(|s| parse_value(v, s)), v.start),
-                "{ctx}: start"
-            );
-            assert!(
-                same(el.min.as_deref().map(|s| parse_value(v, s)), v.min),
-                "{ctx}: min"
-            );
-            assert!(
-                same(el.max.as_deref().map(|s| parse_value(v, s)), v.max),
-                "{ctx}: max"
-            );
-            if v.variability == Variability::Continuous && v.ty != VarType::Real {
-                panic!("{ctx}: only Reals may be continuous");
-            }
-        }
-
-        let outputs: Vec<usize> = t
-            .variables()
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.causality == Causality::Output)
-            .map(|(i, _)| i + 1)
-            .collect();
-        let listed: Vec<usize> = md
-            .structure
-            .outputs
-            .unknowns
-            .iter()
-            .map(|u| u.index)
-            .collect();
-        assert_eq!(listed, outputs, "ModelStructure/Outputs: {REGENERATE}");
-        let initial: Vec<usize> = md
-            .structure
-            .initial_unknowns
-            .unknowns
-            .iter()
-            .map(|u| u.index)
-            .collect();
-        assert_eq!(
-            initial, outputs,
-            "ModelStructure/InitialUnknowns: {REGENERATE}"
-        );
-        let cmd = command_dependencies();
-        for u in &md.structure.outputs.unknowns {
-            let v = &t.variables()[u.index - 1];
-            let want = match v.feedthrough {
-                Feedthrough::None => "",
-                Feedthrough::Command => cmd.as_str(),
-            };
-            assert_eq!(
-                u.dependencies.as_deref(),
-                Some(want),
-                "{}: dependencies",
-                v.name
-            );
-        }
-    }
-
-    #[test]
-    fn committed_model_description_is_the_generated_text() {
-        assert!(
-            committed() == model_description(),
-            "modelDescription.xml is stale: {REGENERATE}"
-        );
-    }
-
-    #[test]
-    fn guid_has_the_standard_shape_and_is_stable() {
-        let g = guid();
-        assert_eq!(g.len(), 38);
-        assert!(g.starts_with('{') && g.ends_with('}'));
-        assert_eq!(g, guid());
-        assert_ne!(fnv1a(b"a", FNV_BASIS), fnv1a(b"b", FNV_BASIS));
-    }
 }

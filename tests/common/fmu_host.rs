@@ -14,8 +14,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use urvm::fmi::functions::*;
+use urvm::fmi::model::ModelDefinition;
 use urvm::fmi::types::*;
-use urvm::fmi::variables::{table, Causality, VarType};
+use urvm::fmi::variables::{Causality, VarType};
+use urvm::fmus::whole_loop::WholeLoop;
 use urvm::{Trajectory, UrvmModel};
 
 /// The stop time given to `fmi2SetupExperiment`: the 12 s of the case study.
@@ -206,7 +208,8 @@ pub struct ValueRefs {
 impl ValueRefs {
     /// Look the variables up by name and check their types and causalities.
     pub fn from_table() -> ValueRefs {
-        let t = table();
+        let def = WholeLoop::paper();
+        let t = def.variables();
         let find = |name: &str, ty: VarType, causality: Causality| {
             let v = t
                 .by_name(name)
@@ -239,6 +242,7 @@ pub fn pilot_commands(steps: usize) -> Vec<[f64; 4]> {
     let q0 = model.paper_initial_state();
     let fk = model.forward_kinematics(&q0);
     let duration = urvm::cli::CaseStudy::default().duration;
+    debug_assert_eq!(model, WholeLoop::paper().arm().model);
     let traj = Trajectory::paper([fk[0], fk[1]], duration).expect("the paper's trajectory");
     (0..steps)
         .map(|k| {
@@ -305,14 +309,20 @@ impl Fmu {
             callbacks.logger.is_some(),
             "the FMU host's logger is written for Linux on x86_64 and aarch64 only"
         );
-        let guid = CString::new(urvm::fmi::guid()).expect("a GUID without NUL");
-        // The FMU has no resources and ignores the location; a host passes the
-        // URI of the unpacked FMU's resources directory.
-        let resources = CString::new(format!(
-            "file://{}/target/fmu-host/resources",
-            env!("CARGO_MANIFEST_DIR")
-        ))
-        .expect("a path without NUL");
+        let def = WholeLoop::paper();
+        let guid = CString::new(urvm::fmi::guid_of(&def)).expect("a GUID without NUL");
+        // The FMU reads its structure from `resources/structure.txt` under the
+        // resource location, as in the packed FMU.
+        let dir =
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu-host/resources");
+        std::fs::create_dir_all(&dir).expect("the host's resources folder");
+        let file = dir.join(urvm::fmi::structure::STRUCTURE_FILE);
+        let text = def.structure().to_text();
+        if std::fs::read_to_string(&file).ok().as_deref() != Some(text.as_str()) {
+            std::fs::write(&file, text).expect("the host's structure file");
+        }
+        let resources =
+            CString::new(format!("file://{}", dir.display())).expect("a path without NUL");
         // SAFETY: NUL-terminated strings and a valid callback struct, all live
         // during the call (the FMU copies what it keeps).
         let c = unsafe {

@@ -1,0 +1,738 @@
+//! The running whole-loop model of one `urvm.fmu` instance ([`LoopModel`]):
+//! it knows its variable table's value references ([`Layout`]) but nothing of
+//! C, of the state machine or of logging.
+//!
+//! # What is simulated
+//! The loop of Fig. 3. The kinematic loop (left): the redundancy resolution
+//! ([`Resolver`]) integrated by [`KinematicLoop`] (RK4) at the internal step
+//! `dt` gives the joint-space reference `(q_d, q'_d)`. With `dynamics = true`
+//! (right) the computed-torque controller ([`ComputedTorque`], Eq. 22) drives
+//! the URVM plant ([`crate::dynamics::Plant`], Eq. 21) along it, as
+//! [`crate::closed_loop::ClosedLoop`] does with an integrated reference: over
+//! each step the reference is the cubic Hermite between `(q_d, q'_d)` at its
+//! ends, whose second derivative is `q''_d`, and Eq. 22 is evaluated at every
+//! RK4 stage of the plant (or once per step with `control.zero_order_hold`).
+//! The water current and the external wrench inputs act on the plant. With
+//! `dynamics = false` the state is `q_d` itself.
+//!
+//! # Time
+//! The model's time is relative to the FMU's start time. Within a
+//! communication step it takes internal steps of `dt` on the grid
+//! `anchor + k dt`; when the communication point is not on that grid (within
+//! `1e-9 dt`) the last sub-step is shortened to land on it exactly and the grid
+//! is re-anchored there. When every communication point is on the grid (the
+//! default experiment: 0.01 s over `dt` = 1 ms) the sub-steps are exactly those
+//! of `urvm simulate` (time `k dt`), so the FMU reproduces the CLI bit for bit
+//! (`urvm simulate --dynamics` for `dynamics = true`). A communication step of
+//! more than [`MAX_SUBSTEPS`] internal steps is refused (bounded work per
+//! `fmi2DoStep`; split it).
+//!
+//! # The pilot's command
+//! With `external_reference`, the end-effector reference is
+//! `x_ref(t) = cmd.(x, y) + cmd.(vx, vy) (t - t_c)`, `x_ref'(t) = cmd.(vx, vy)`,
+//! where `t_c` is the time the command was last read (the start of the step,
+//! or the current time when the host sets a command input): the position
+//! command is extrapolated with the velocity command over the step.
+//!
+//! # Outputs at a communication point
+//! The state (the plant's, or `q_d`), the reference `q_d`, and the resolver's
+//! rate `q'_d` and diagnostics evaluated at `q_d` now without committing
+//! anything ([`Resolver::preview`]). The actuator command is that of the last
+//! internal step, as evaluated at its start (Eq. 22 at the step's initial state
+//! with the reference's initial value; the value held over the step with
+//! `control.zero_order_hold`), which is also what `urvm simulate --dynamics`
+//! records; zero before the first step. The end-effector error is
+//! `|e|` computed without overflow.
+
+use crate::closed_loop::{track, ControlTiming, Interp};
+use crate::control::{ComputedTorque, ComputedTorqueConfig, Gains};
+use crate::dynamics::{Disturbances, DynamicsParams, ModelScale, UrvmDynamics};
+use crate::error::{check_finite, Error, Result};
+use crate::fmi::model::{put_f64, put_f64s, Model, StateReader};
+use crate::fmi::variables::Values;
+use crate::model::UrvmModel;
+use crate::resolver::{Resolver, ResolverMemory, ResolverParams, StationLatch, StepLatch};
+use crate::simulation::{Integrator, KinematicLoop};
+use crate::trajectory::{TaskSample, Trajectory};
+
+use super::super::{scheme_description, scheme_of};
+use super::Layout;
+
+/// Relative tolerance (in units of `dt`) within which a communication point is
+/// taken to lie on the internal step grid.
+pub const GRID_TOLERANCE: f64 = 1e-9;
+
+/// Largest number of internal steps of one communication step.
+pub const MAX_SUBSTEPS: f64 = 1e6;
+
+/// Largest magnitude of a number in a restored model state (positions in m,
+/// angles in rad, rates, torques, times): a guard against forged states.
+pub const STATE_BOUND: f64 = 1e9;
+
+/// Everything the parameters determine, read from the value store.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    /// Geometry.
+    pub model: UrvmModel,
+    /// Resolver parameters.
+    pub params: ResolverParams,
+    /// End-effector trajectory (time relative to the start time).
+    pub trajectory: Trajectory,
+    /// Initial state.
+    pub q0: Vec<f64>,
+    /// Internal step (s).
+    pub dt: f64,
+    /// Whether the pilot's command drives the end-effector.
+    pub external_reference: bool,
+    /// The dynamic loop's settings (`dynamics = true`), or kinematics only.
+    pub dynamics: Option<DynamicConfig>,
+}
+
+/// Settings of the dynamic loop (Fig. 3, right).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DynamicConfig {
+    /// The plant's parameters.
+    pub plant: DynamicsParams,
+    /// The computed-torque controller.
+    pub controller: ComputedTorqueConfig,
+    /// When Eq. 22 is evaluated.
+    pub timing: ControlTiming,
+}
+
+impl Config {
+    /// Read and validate the parameters (every value has passed the table's
+    /// checks: `n_waypoints` is in range).
+    pub fn from_values(l: &Layout, v: &Values) -> Result<Config> {
+        let model = UrvmModel::new(v.get(l.r), v.slice(l.link, l.n_links))?;
+        let params = resolver_params(l, v, &model);
+        params.validate(model.n_dof())?;
+        let n = (v.get(l.n_waypoints).clamp(1.0, super::MAX_WAYPOINTS as f64)) as usize;
+        let waypoints: Vec<[f64; 2]> = (0..n).map(|i| v.block(l.waypoint + 2 * i as u32)).collect();
+        let durations = v.slice(l.duration, n - 1);
+        let trajectory = Trajectory::new(&waypoints, durations)?;
+        if !trajectory.duration().is_finite() {
+            return Err(Error::invalid(
+                "trajectory.duration",
+                "the total duration is not finite",
+            ));
+        }
+        let q0 = v.slice(l.q0, l.n_dof).to_vec();
+        model.check_state(&q0)?;
+        let dynamics = if v.flag(l.dynamics) {
+            let mut plant = DynamicsParams::for_model(&model);
+            plant.vehicle.mass = v.get(l.vehicle_mass);
+            plant.vehicle.yaw_inertia = v.get(l.vehicle_yaw_inertia);
+            plant.fluid_density = v.get(l.fluid_density);
+            let controller = ComputedTorqueConfig {
+                gains: Gains::Uniform {
+                    kc: v.get(l.kc),
+                    kv: v.get(l.kv),
+                },
+                model_scale: ModelScale::uniform(1.0 + v.get(l.model_error)),
+                saturate: v.flag(l.saturate),
+                ..ComputedTorqueConfig::default()
+            };
+            let timing = if v.flag(l.zero_order_hold) {
+                ControlTiming::ZeroOrderHold
+            } else {
+                ControlTiming::Continuous
+            };
+            Some(DynamicConfig {
+                plant,
+                controller,
+                timing,
+            })
+        } else {
+            None
+        };
+        Ok(Config {
+            model,
+            params,
+            trajectory,
+            q0,
+            dt: v.get(l.dt),
+            external_reference: v.flag(l.external_reference),
+            dynamics,
+        })
+    }
+}
+
+fn resolver_params(l: &Layout, v: &Values, model: &UrvmModel) -> ResolverParams {
+    let mut p = ResolverParams::paper(model, scheme_of(v.get(l.scheme)));
+    read_resolver_params(l, v, &mut p);
+    p
+}
+
+/// The resolver's parameters of the FMU's variables, written into `p` (in
+/// place: no allocation).
+fn read_resolver_params(l: &Layout, v: &Values, p: &mut ResolverParams) {
+    p.winv.copy_from_slice(v.slice(l.winv, l.n_dof));
+    p.kp = v.block(l.kp);
+    p.ks = v.block(l.ks);
+    p.lambda = v.get(l.lambda);
+    p.rho_bar = v.get(l.rho_bar);
+}
+
+fn disturbances(l: &Layout, v: &Values) -> Disturbances {
+    Disturbances {
+        current: v.block(l.current),
+        vehicle_wrench: v.block(l.f_ext),
+    }
+}
+
+/// The pilot's command as last read, extrapolated over time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Position command (m).
+    pub position: [f64; 2],
+    /// Velocity command (m/s).
+    pub velocity: [f64; 2],
+    /// Time it was read (s, relative).
+    pub since: f64,
+}
+
+impl Command {
+    fn read(l: &Layout, v: &Values, now: f64) -> Command {
+        let c: [f64; 4] = v.block(l.cmd);
+        Command {
+            position: [c[0], c[1]],
+            velocity: [c[2], c[3]],
+            since: now,
+        }
+    }
+
+    /// The reference at time `t`.
+    pub fn sample(&self, t: f64) -> TaskSample {
+        let dt = t - self.since;
+        TaskSample {
+            position: [
+                self.position[0] + self.velocity[0] * dt,
+                self.position[1] + self.velocity[1] * dt,
+            ],
+            velocity: self.velocity,
+            acceleration: [0.0; 2],
+        }
+    }
+}
+
+/// What is integrated.
+#[derive(Debug, Clone)]
+enum Plant {
+    /// Fig. 3, left only: `q = q_d`, integrated from the resolver's `q'`.
+    Kinematic(Box<KinematicLoop>),
+    /// Fig. 3: the kinematic loop, the controller and the plant.
+    Dynamic(Box<DynamicLoop>),
+}
+
+impl Plant {
+    fn kin(&self) -> &KinematicLoop {
+        match self {
+            Plant::Kinematic(lp) => lp,
+            Plant::Dynamic(d) => &d.kin,
+        }
+    }
+
+    fn kin_mut(&mut self) -> &mut KinematicLoop {
+        match self {
+            Plant::Kinematic(lp) => lp,
+            Plant::Dynamic(d) => &mut d.kin,
+        }
+    }
+}
+
+/// The loop of Fig. 3 with the dynamics: the kinematic loop's reference over
+/// each step is interpolated (cubic Hermite) and tracked by the computed-torque
+/// controller on the plant. The arithmetic is that of
+/// [`crate::closed_loop::ClosedLoop::step`] with an integrated reference (the
+/// shared [`track`]), with the kinematic loop advanced when the step is taken
+/// (rather than one step ahead) and the rate at the step's end taken with
+/// [`Resolver::preview`], so that a step may have any length.
+#[derive(Debug, Clone)]
+struct DynamicLoop {
+    kin: KinematicLoop,
+    controller: ComputedTorque,
+    plant: crate::dynamics::Plant,
+    timing: ControlTiming,
+    q0: Vec<f64>,
+    v0: Vec<f64>,
+    q1: Vec<f64>,
+    v1: Vec<f64>,
+    qs: Vec<f64>,
+    vs: Vec<f64>,
+    acc: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+impl DynamicLoop {
+    fn new(kin: KinematicLoop, cfg: &Config, d: &DynamicConfig) -> Result<Self> {
+        let n = cfg.model.n_dof();
+        let dynamics = UrvmDynamics::new(&cfg.model, d.plant.clone())?;
+        let controller = ComputedTorque::new(&cfg.model, &d.plant, d.controller.clone())?;
+        let plant = crate::dynamics::Plant::new(dynamics, &cfg.q0, &vec![0.0; n])?;
+        let z = vec![0.0; n];
+        Ok(DynamicLoop {
+            kin,
+            controller,
+            plant,
+            timing: d.timing,
+            q0: z.clone(),
+            v0: z.clone(),
+            q1: z.clone(),
+            v1: z.clone(),
+            qs: z.clone(),
+            vs: z.clone(),
+            acc: z.clone(),
+            tau: z,
+        })
+    }
+
+    /// One step of `h` from `t` (the next step starts at `t_next`, `t + h` up to
+    /// rounding): reference, control (Eq. 22), plant (Eq. 21).
+    fn step<F: FnMut(f64) -> TaskSample>(
+        &mut self,
+        t: f64,
+        t_next: f64,
+        h: f64,
+        dt: f64,
+        mut reference: F,
+        dist: &Disturbances,
+    ) -> Result<()> {
+        self.q0.copy_from_slice(self.kin.state());
+        self.kin.step_from(t, h, &mut reference)?;
+        self.v0.copy_from_slice(self.kin.qdot());
+        self.q1.copy_from_slice(self.kin.state());
+        let r1 = reference(t_next);
+        self.kin
+            .resolver_mut()
+            .preview(&self.q1, &r1, dt, &mut self.v1)?;
+        let DynamicLoop {
+            plant,
+            controller,
+            timing,
+            q0,
+            v0,
+            q1,
+            v1,
+            qs,
+            vs,
+            acc,
+            tau,
+            ..
+        } = self;
+        let interp = Interp {
+            h,
+            measured: false,
+            q0,
+            v0,
+            q1,
+            v1,
+            v_prev: v0,
+        };
+        track(
+            plant,
+            controller,
+            &interp,
+            *timing,
+            dist,
+            tau,
+            (qs, vs, acc),
+        )?;
+        check_finite("plant state", self.plant.q())
+    }
+}
+
+/// The running model of one `urvm.fmu` instance.
+#[derive(Debug, Clone)]
+pub struct LoopModel {
+    layout: Layout,
+    cfg: Config,
+    plant: Plant,
+    anchor: f64,
+    k: u64,
+    cmd: Command,
+    dist: Disturbances,
+    /// Scratch for [`Model::retune`], so that a retune does not allocate.
+    retuned: ResolverParams,
+    /// Scratch for the outputs, so that writing them does not allocate.
+    out: [Vec<f64>; 4],
+}
+
+impl LoopModel {
+    /// The model at its initial state for the parameters and inputs in `v`.
+    pub fn new(layout: Layout, v: &Values) -> Result<LoopModel> {
+        let cfg = Config::from_values(&layout, v)?;
+        let resolver = Resolver::new(cfg.model.clone(), cfg.params.clone())?;
+        let lp = KinematicLoop::new(
+            resolver,
+            cfg.trajectory.clone(),
+            &cfg.q0,
+            cfg.dt,
+            Integrator::Rk4,
+        )?;
+        let plant = match &cfg.dynamics {
+            Some(d) => Plant::Dynamic(Box::new(DynamicLoop::new(lp, &cfg, d)?)),
+            None => Plant::Kinematic(Box::new(lp)),
+        };
+        let z = vec![0.0; layout.n_dof];
+        Ok(LoopModel {
+            retuned: cfg.params.clone(),
+            cfg,
+            plant,
+            anchor: 0.0,
+            k: 0,
+            cmd: Command::read(&layout, v, 0.0),
+            dist: disturbances(&layout, v),
+            out: [z.clone(), z.clone(), z.clone(), z],
+            layout,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// The end-effector reference at time `t`.
+    pub fn reference(&self, t: f64) -> TaskSample {
+        if self.cfg.external_reference {
+            self.cmd.sample(t)
+        } else {
+            self.cfg.trajectory.sample(t)
+        }
+    }
+
+    fn substep(&mut self, t: f64, t_next: f64, h: f64) -> Result<()> {
+        let (traj, cmd, external) = (&self.cfg.trajectory, &self.cmd, self.cfg.external_reference);
+        let reference = |s: f64| {
+            if external {
+                cmd.sample(s)
+            } else {
+                traj.sample(s)
+            }
+        };
+        match &mut self.plant {
+            Plant::Kinematic(lp) => lp.step_from(t, h, reference).map(|_| ()),
+            Plant::Dynamic(d) => d.step(t, t_next, h, self.cfg.dt, reference, &self.dist),
+        }
+    }
+
+    /// State `q`: the plant's, or `q_d` without dynamics.
+    pub fn state(&self) -> &[f64] {
+        match &self.plant {
+            Plant::Kinematic(lp) => lp.state(),
+            Plant::Dynamic(d) => d.plant.q(),
+        }
+    }
+}
+
+impl Model for LoopModel {
+    fn time(&self) -> f64 {
+        self.anchor + self.k as f64 * self.cfg.dt
+    }
+
+    fn check_step(&self, target: f64) -> std::result::Result<(), String> {
+        let steps = (target - self.time()) / self.cfg.dt;
+        if steps.is_finite() && steps <= MAX_SUBSTEPS {
+            Ok(())
+        } else {
+            Err(format!(
+                "it takes {steps:e} internal steps of dt = {} s, more than {MAX_SUBSTEPS:e} per communication step (split it)",
+                self.cfg.dt
+            ))
+        }
+    }
+
+    fn set_inputs(&mut self, v: &Values) {
+        self.cmd = Command::read(&self.layout, v, self.time());
+        self.dist = disturbances(&self.layout, v);
+    }
+
+    fn retune(&mut self, v: &Values) -> Result<()> {
+        self.dist = disturbances(&self.layout, v);
+        self.retuned.clone_from(&self.cfg.params);
+        read_resolver_params(&self.layout, v, &mut self.retuned);
+        if self.retuned == self.cfg.params {
+            return Ok(());
+        }
+        self.plant
+            .kin_mut()
+            .resolver_mut()
+            .set_params(&self.retuned)?;
+        self.cfg.params.clone_from(&self.retuned);
+        Ok(())
+    }
+
+    fn do_step(&mut self, v: &Values, target: f64) -> Result<()> {
+        self.set_inputs(v);
+        let dt = self.cfg.dt;
+        let eps = GRID_TOLERANCE * dt;
+        loop {
+            let next = self.anchor + (self.k + 1) as f64 * dt;
+            if next > target + eps {
+                break;
+            }
+            let t = self.time();
+            self.substep(t, next, dt)?;
+            self.k += 1;
+        }
+        let t = self.time();
+        let rest = target - t;
+        if rest > eps {
+            self.substep(t, target, rest)?;
+            self.anchor = target;
+            self.k = 0;
+        }
+        Ok(())
+    }
+
+    fn write_outputs(&mut self, v: &mut Values) -> Result<()> {
+        let l = self.layout;
+        let t = self.time();
+        let r = self.reference(t);
+        let [q_ref, qdot_ref, qd, tau] = &mut self.out;
+        q_ref.copy_from_slice(self.plant.kin().state());
+        let dt = self.cfg.dt;
+        let d = self
+            .plant
+            .kin_mut()
+            .resolver_mut()
+            .preview(q_ref, &r, dt, qdot_ref)?;
+        qd.copy_from_slice(qdot_ref);
+        tau.fill(0.0);
+        let (ee, ep) = match &self.plant {
+            Plant::Kinematic(_) => (d.end_effector, d.ep),
+            Plant::Dynamic(dl) => {
+                qd.copy_from_slice(dl.plant.qd());
+                tau.copy_from_slice(&dl.tau);
+                let fk = self.cfg.model.forward_kinematics(dl.plant.q());
+                (fk, [r.position[0] - fk[0], r.position[1] - fk[1]])
+            }
+        };
+        let q = match &self.plant {
+            Plant::Kinematic(lp) => lp.state(),
+            Plant::Dynamic(dl) => dl.plant.q(),
+        };
+        for i in 0..l.n_dof {
+            let o = i as u32;
+            v.set(l.q + o, q[i]);
+            v.set(l.qdot + o, qd[i]);
+            v.set(l.q_ref + o, q_ref[i]);
+            v.set(l.qdot_ref + o, qdot_ref[i]);
+            v.set(l.tau + o, tau[i]);
+            v.set(l.error + o, q_ref[i] - q[i]);
+        }
+        for (i, &x) in ee.iter().enumerate() {
+            v.set(l.ee + i as u32, x);
+        }
+        v.set(l.ee_ref, r.position[0]);
+        v.set(l.ee_ref + 1, r.position[1]);
+        v.set(l.ee_error, norm2(ep[0], ep[1]));
+        v.set(l.rho, d.rho);
+        v.set(l.k, d.k);
+        v.set(l.gamma, d.gamma);
+        v.set(l.rho_dot, d.rho_dot);
+        v.set(l.sigma_min, d.sigma_min);
+        Ok(())
+    }
+
+    fn save_state(&self, b: &mut Vec<u8>) {
+        let lp = self.plant.kin();
+        put_f64(b, self.anchor);
+        b.extend_from_slice(&self.k.to_le_bytes());
+        let c = &self.cmd;
+        put_f64s(
+            b,
+            &[
+                c.position[0],
+                c.position[1],
+                c.velocity[0],
+                c.velocity[1],
+                c.since,
+            ],
+        );
+        put_f64s(b, lp.state());
+        put_f64s(b, lp.qdot());
+        let mem = lp.resolver().memory();
+        b.push(u8::from(mem.prev_rho.is_some()));
+        put_f64(b, mem.prev_rho.unwrap_or(0.0));
+        b.push(u8::from(mem.prev_pose.is_some()));
+        put_f64s(b, &mem.prev_pose.unwrap_or([0.0; 3]));
+        // Latch: 0 none, 1 with the station error, 2 with the station target.
+        let (tag, l) = match mem.latch {
+            None => (0u8, [0.0; 5]),
+            Some(l) => {
+                let (t, st) = match l.station {
+                    StationLatch::Error(e) => (1, e),
+                    StationLatch::Target(x) => (2, x),
+                };
+                (t, [l.gamma, l.rho_dot, st[0], st[1], st[2]])
+            }
+        };
+        b.push(tag);
+        put_f64s(b, &l);
+        if let Plant::Dynamic(d) = &self.plant {
+            put_f64s(b, d.plant.q());
+            put_f64s(b, d.plant.qd());
+            put_f64(b, d.plant.time());
+            put_f64s(b, &d.tau);
+        }
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> std::result::Result<(), String> {
+        let n = self.layout.n_dof;
+        let mut r = StateReader::new(bytes);
+        let bounded = |r: &mut StateReader, what: &str| -> std::result::Result<f64, String> {
+            let x = r.finite(what)?;
+            if x.abs() <= STATE_BOUND {
+                Ok(x)
+            } else {
+                Err(format!(
+                    "{what} = {x:e} in the model state is beyond {STATE_BOUND:e}"
+                ))
+            }
+        };
+        let many = |r: &mut StateReader, what: &str, out: &mut [f64]| {
+            for x in out.iter_mut() {
+                *x = bounded(r, what)?;
+            }
+            Ok::<(), String>(())
+        };
+        let anchor = bounded(&mut r, "anchor")?;
+        let k = r.u64()?;
+        if k as f64 * self.cfg.dt > STATE_BOUND {
+            return Err(format!("step count {k} in the model state is out of range"));
+        }
+        let mut c = [0.0; 5];
+        many(&mut r, "command", &mut c)?;
+        let (mut q, mut qdot) = (vec![0.0; n], vec![0.0; n]);
+        many(&mut r, "q_d", &mut q)?;
+        many(&mut r, "q'_d", &mut qdot)?;
+        let flag = |r: &mut StateReader, what: &str| match r.u8()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            x => Err(format!("{what} flag {x} in the model state is not 0 or 1")),
+        };
+        let has_rho = flag(&mut r, "prev_rho")?;
+        let rho = bounded(&mut r, "prev_rho")?;
+        let has_pose = flag(&mut r, "prev_pose")?;
+        let mut pose = [0.0; 3];
+        many(&mut r, "prev_pose", &mut pose)?;
+        let tag = r.u8()?;
+        let mut l = [0.0; 5];
+        many(&mut r, "latch", &mut l)?;
+        let station = [l[2], l[3], l[4]];
+        let latch = match tag {
+            0 => None,
+            1 => Some(StationLatch::Error(station)),
+            2 => Some(StationLatch::Target(station)),
+            t => return Err(format!("invalid resolver latch tag {t} in the model state")),
+        }
+        .map(|station| StepLatch {
+            gamma: l[0],
+            rho_dot: l[1],
+            station,
+        });
+        let dynamic = matches!(self.plant, Plant::Dynamic(_));
+        let mut plant = (vec![0.0; n], vec![0.0; n], 0.0, vec![0.0; n]);
+        if dynamic {
+            many(&mut r, "plant q", &mut plant.0)?;
+            many(&mut r, "plant q'", &mut plant.1)?;
+            plant.2 = bounded(&mut r, "plant time")?;
+            many(&mut r, "tau", &mut plant.3)?;
+        }
+        r.finish()?;
+        // Everything read and checked: apply (the model is fresh, so a
+        // failure below leaves nothing the caller keeps).
+        let memory = ResolverMemory {
+            prev_rho: has_rho.then_some(rho),
+            prev_pose: has_pose.then_some(pose),
+            latch,
+        };
+        let lp = self.plant.kin_mut();
+        lp.restore_state(&q, &qdot, 0).map_err(|e| e.to_string())?;
+        lp.resolver_mut().set_memory(memory);
+        if let Plant::Dynamic(d) = &mut self.plant {
+            d.plant
+                .set_state(&plant.0, &plant.1)
+                .map_err(|e| e.to_string())?;
+            d.plant.set_time(plant.2).map_err(|e| e.to_string())?;
+            d.tau.copy_from_slice(&plant.3);
+        }
+        self.anchor = anchor;
+        self.k = k;
+        self.cmd = Command {
+            position: [c[0], c[1]],
+            velocity: [c[2], c[3]],
+            since: c[4],
+        };
+        Ok(())
+    }
+
+    fn initialized_message(&self) -> String {
+        let c = &self.cfg;
+        let src = if c.external_reference {
+            "the pilot's command inputs cmd.*".to_string()
+        } else {
+            format!(
+                "the trajectory ({} waypoints, {} s)",
+                c.trajectory.waypoints().len(),
+                c.trajectory.duration()
+            )
+        };
+        format!(
+            "initialized: scheme {}, reference from {src}, internal step {} s",
+            c.params.scheme, c.dt
+        )
+    }
+
+    fn events(&self, before: &Values, after: &Values, t: f64, log: &mut dyn FnMut(&str)) {
+        let l = &self.layout;
+        let (k0, k) = (before.get(l.k), after.get(l.k));
+        if (k > 0.0) != (k0 > 0.0) {
+            let (rho, bar) = (after.get(l.rho), after.get(l.rho_bar));
+            let msg = if k > 0.0 {
+                format!(
+                    "t = {t:.6} s: rho = {rho:.6} fell below rho_bar = {bar}: the singularity avoidance is active (k > 0)"
+                )
+            } else {
+                format!("t = {t:.6} s: rho = {rho:.6} is back above rho_bar = {bar} (k = 0)")
+            };
+            log(&msg);
+        }
+    }
+}
+
+/// `sqrt(a^2 + b^2)` without overflow or underflow: the plain formula (bit
+/// for bit the CLI's) where the squares are exact enough, `hypot` beyond.
+pub fn norm2(a: f64, b: f64) -> f64 {
+    let m = a.abs().max(b.abs());
+    if m < 1e150 && (m > 1e-150 || m == 0.0) {
+        (a * a + b * b).sqrt()
+    } else {
+        a.hypot(b)
+    }
+}
+
+/// The model's part of `documentation/index.html`.
+pub fn documentation(n_links: usize) -> String {
+    let schemes: String = crate::resolver::Scheme::ALL
+        .iter()
+        .map(|s| {
+            format!(
+                "<li><code>{}</code>: {}</li>\n",
+                s.name(),
+                scheme_description(*s)
+                    .replace('&', "&amp;")
+                    .replace('<', "&lt;")
+            )
+        })
+        .collect();
+    format!(
+        r#"<p>A planar underwater remote vehicle (surge, sway, yaw) carrying a {n_links}-link arm, whose end-effector follows a
+reference while the vehicle holds station and the arm keeps away from its singular (stretched-out) configurations:
+the dexterous task-priority redundancy resolution of <em>Dexterous task-priority based redundancy resolution for
+underwater manipulator systems</em> (CSME 2007) and its baselines.</p>
+{body}"#,
+        body = include_str!("documentation.html").replace("{schemes}", &schemes)
+    )
+}
