@@ -21,6 +21,12 @@ from fmpy.logging import addLoggerProxy
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
+
+def resource_uri(unzipdir) -> bytes:
+    """The `fmuResourceLocation` of an unpacked FMU (a file: URI, as fmpy
+    passes it): the FMU reads its structure from there."""
+    return (pathlib.Path(unzipdir) / "resources").as_uri().encode()
+
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 
@@ -121,8 +127,14 @@ class Host:
             self.slave.setInteger(r, [int(value)])
         elif vt == "Boolean":
             self.slave.setBoolean(r, [bool(value)])
+        elif vt == "String":
+            self.slave.setString(r, [str(value)])
         else:
             raise ValueError(vt)
+
+    def get_string(self, name: str) -> str:
+        v = self.slave.getString([self.vr[name]])[0]
+        return v.decode() if isinstance(v, bytes) else v
 
     def get(self, names):
         return np.array(self.slave.getReal([self.vr[n] for n in names]))

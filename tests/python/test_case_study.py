@@ -12,7 +12,7 @@ from conftest import CLI_COLUMNS, DYN_COLUMNS, SCHEMES, TAU_COLUMNS
 def simulate(unzipdir, scheme, dynamics, output=None, **kw):
     return simulate_fmu(
         str(unzipdir),
-        start_values={"scheme": SCHEMES.index(scheme), "dynamics": dynamics},
+        start_values={"scheme": scheme, "dynamics": dynamics},
         output=output or list(CLI_COLUMNS),
         **kw,
     )
@@ -54,15 +54,19 @@ def test_dynamic_loop_reproduces_the_cli_closed_loop(unzipdir, cli_results, sche
 def test_default_experiment_of_the_model_description_runs(unzipdir, md):
     de = md.defaultExperiment
     assert (float(de.startTime), float(de.stopTime), float(de.stepSize)) == (0.0, 12.0, 0.01)
-    res = simulate_fmu(str(unzipdir))  # fmpy picks its own output interval
+    default = simulate_fmu(str(unzipdir))  # dexterous-strict, with the dynamics
+    assert default["time"][-1] == 12.0
+    for n in default.dtype.names:
+        assert np.all(np.isfinite(default[n])), n
+    # The paper's setting (the default before dexterous-strict): Eq. 19 as
+    # printed in the dynamic loop. Its reference chatters and saturates the
+    # thrusters; the trajectory is not tracked (see the demo's figures).
+    res = simulate_fmu(str(unzipdir), start_values={"scheme": "dexterous"})  # fmpy picks its own output interval
     assert res["time"][-1] == 12.0
     for n in res.dtype.names:
         assert np.all(np.isfinite(res[n])), n
-    # The paper's setting: Eq. 19 as printed in the dynamic loop. Its
-    # reference chatters and saturates the thrusters; the trajectory is not
-    # tracked (see the demo's figures).
     assert np.max(np.abs(res["tau_x"])) >= 2900.0
-    kin = simulate_fmu(str(unzipdir), start_values={"dynamics": False})
+    kin = simulate_fmu(str(unzipdir), start_values={"dynamics": False, "scheme": "dexterous"})
     assert np.max(kin["ee.error"]) < 1e-6
 
 
@@ -107,7 +111,7 @@ def test_pilot_command_moves_the_end_effector_where_it_says(unzipdir, dynamics, 
     signal, goal = pilot_signal()
     res = simulate_fmu(
         str(unzipdir),
-        start_values={"external_reference": True, "dynamics": dynamics, "scheme": SCHEMES.index("dexterous-strict")},
+        start_values={"external_reference": True, "dynamics": dynamics, "scheme": "dexterous-strict"},
         input=signal,
         stop_time=6.0,
         output_interval=0.01,

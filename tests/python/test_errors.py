@@ -7,7 +7,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions
 
-from fmu_host import Host, Log, make_callbacks
+from fmu_host import Host, Log, make_callbacks, resource_uri
 
 ERROR = 3
 DISCARD = 2
@@ -17,7 +17,7 @@ def raw_instantiate(unzipdir, md, name=b"raw", kind=1, guid=None, callbacks=None
     s = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipdir), modelIdentifier="urvm", instanceName="raw")
     log = Log()
     cb = callbacks if callbacks is not None else make_callbacks(log)
-    c = s.fmi2Instantiate(name, kind, (guid or md.guid).encode(), b"", cb, 0, 0)
+    c = s.fmi2Instantiate(name, kind, (guid or md.guid).encode(), resource_uri(unzipdir), cb, 0, 0)
     return s, c, log, cb
 
 
@@ -82,10 +82,10 @@ def test_nan_inputs_and_out_of_range_parameters_are_refused_and_the_instance_goe
     expect_error(h, lambda: h.set("geometry.l[2]", math.nan), "must be finite")
     expect_error(h, lambda: h.set("resolver.Winv[3]", 0.0), "below its minimum")
     expect_error(h, lambda: h.set("trajectory.n_waypoints", 20), "above its maximum 8")
-    expect_error(h, lambda: h.set("scheme", 42), "must be one of the items of Scheme")
+    expect_error(h, lambda: h.set("scheme", "dexterous-lax"), "must be one of min-norm, projected-gradient, task-priority, robust-task-priority, dexterous, dexterous-strict")
     expect_error(h, lambda: h.set("dt", math.inf), "must be finite")
     expect_error(h, lambda: h.set("rho", 1.0), "is an output")
-    expect_error(h, lambda: s.setReal([h.vr["scheme"]], [1.0]), "is of type Enumeration")
+    expect_error(h, lambda: s.setReal([h.vr["scheme"]], [1.0]), "is of type String")
     expect_error(h, lambda: s.setReal([12345], [1.0]), "unknown value reference 12345")
     h.start({"external_reference": True, "dynamics": False})
     expect_error(h, lambda: h.set("cmd.x", math.nan), "`cmd.x` must be finite")

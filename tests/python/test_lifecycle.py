@@ -3,21 +3,21 @@ do not grow the process's memory."""
 
 import numpy as np
 
-from fmu_host import Host, Log, make_callbacks
+from fmu_host import Host, Log, make_callbacks, resource_uri
 
 
 def test_reset_then_rerun_is_the_first_run(unzipdir):
-    h = Host(unzipdir).start({"scheme": 3, "resolver.rho_bar": 1.2})
+    h = Host(unzipdir).start({"scheme": "robust-task-priority", "resolver.rho_bar": 1.2})
     first = h.run(300, 0.01)
     h.slave.reset()
-    h.start({"scheme": 3, "resolver.rho_bar": 1.2})
+    h.start({"scheme": "robust-task-priority", "resolver.rho_bar": 1.2})
     assert np.array_equal(h.run(300, 0.01), first)
     # Reset from the Terminated state, then the defaults.
     h.slave.terminate()
     h.slave.reset()
     h.start()
     # Back to the start values.
-    assert h.slave.getInteger([h.vr["scheme"]]) == [4]
+    assert h.get_string("scheme") == "dexterous-strict"
     assert h.get(["resolver.rho_bar"])[0] == 1.3
     default = Host(unzipdir, "d").start()
     assert np.array_equal(h.run(100, 0.01), default.run(100, 0.01))
@@ -41,7 +41,7 @@ def test_a_thousand_instantiate_free_cycles_do_not_grow_memory(unzipdir, md):
     guid = md.guid.encode()
 
     def cycle():
-        c = s.fmi2Instantiate(b"cycle", 1, guid, b"", cb, 0, 0)
+        c = s.fmi2Instantiate(b"cycle", 1, guid, resource_uri(unzipdir), cb, 0, 0)
         assert c is not None
         s.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0)
         s.fmi2EnterInitializationMode(c)

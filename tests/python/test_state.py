@@ -47,12 +47,12 @@ def test_state_serialized_and_restored_in_a_second_instance_continues_bit_for_bi
 
 
 def test_state_carries_parameters_and_reference_mode(unzipdir):
-    a = Host(unzipdir, "a").start({"scheme": SCHEMES.index("robust-task-priority"), "resolver.rho_bar": 1.1})
+    a = Host(unzipdir, "a").start({"scheme": "robust-task-priority", "resolver.rho_bar": 1.1})
     a.run(100, H)
     blob = a.slave.serializeFMUstate(a.slave.getFMUstate())
     b = Host(unzipdir, "b").start()  # dexterous, rho_bar 1.3
     b.slave.setFMUstate(b.slave.deSerializeFMUstate(blob))
-    assert b.slave.getInteger([b.vr["scheme"]]) == [SCHEMES.index("robust-task-priority")]
+    assert b.get_string("scheme") == "robust-task-priority"
     assert b.get(["resolver.rho_bar"])[0] == 1.1
     b.time = a.time
     assert np.array_equal(a.run(100, H), b.run(100, H))
@@ -67,7 +67,7 @@ def corrupt(blob, offset, value):
 @pytest.mark.parametrize(
     "what, edit, message",
     [
-        ("stale format version", lambda b: corrupt(b, 8, struct.pack("<H", 2)), "format version 2"),
+        ("stale format version", lambda b: corrupt(b, 8, struct.pack("<H", 1)), "format version 1"),
         ("another FMU's GUID", lambda b: corrupt(b, 24, b"\x00" * 8), "another FMU"),
         ("truncated", lambda b: b[:-9], "bytes, expected"),
         ("flipped bit", lambda b: corrupt(b, 100, bytes([b[100] ^ 1])), "checksum"),
@@ -90,11 +90,11 @@ def test_stale_or_foreign_blobs_are_refused_and_the_instance_lives_on(unzipdir, 
 
 def test_two_instances_side_by_side_are_independent(unzipdir):
     solo = {
-        s: simulate_fmu(str(unzipdir), start_values={"scheme": SCHEMES.index(s)}, stop_time=6.0, output_interval=H, output=["rho", "vehicle.x", "arm.q[2]"])
+        s: simulate_fmu(str(unzipdir), start_values={"scheme": s}, stop_time=6.0, output_interval=H, output=["rho", "vehicle.x", "arm.q[2]"])
         for s in ("robust-task-priority", "dexterous")
     }
-    a = Host(unzipdir, "a").start({"scheme": SCHEMES.index("robust-task-priority")}, stop=6.0)
-    b = Host(unzipdir, "b").start({"scheme": SCHEMES.index("dexterous")}, stop=6.0)
+    a = Host(unzipdir, "a").start({"scheme": "robust-task-priority"}, stop=6.0)
+    b = Host(unzipdir, "b").start({"scheme": "dexterous"}, stop=6.0)
     ra, rb = [], []
     names = ["rho", "vehicle.x", "arm.q[2]"]
     for k in range(600):
