@@ -33,6 +33,8 @@ pub const CASE_STUDY_STEPS: usize = 12_000;
 
 /// Number of times the FMU called the logger.
 static LOG_CALLS: AtomicUsize = AtomicUsize::new(0);
+/// Number of "internal error" messages (a panic caught at the boundary).
+static INTERNAL_ERRORS: AtomicUsize = AtomicUsize::new(0);
 /// The last message the FMU logged (kept for the panic message; never printed).
 static LAST_MESSAGE: Mutex<String> = Mutex::new(String::new());
 
@@ -61,6 +63,9 @@ extern "C" fn record_log(
     let format = read(format);
     // The variadic argument exists (and is a string) only with "%s".
     let message = if format == "%s" { read(text) } else { format };
+    if message.contains(": internal error: ") {
+        INTERNAL_ERRORS.fetch_add(1, Ordering::Relaxed);
+    }
     let line = format!("status {status} [{}] {message}", read(category));
     *LAST_MESSAGE.lock().unwrap_or_else(|e| e.into_inner()) = line;
 }
@@ -141,6 +146,11 @@ pub fn supported() -> bool {
 /// How many times the FMU has called the logger (in this process).
 pub fn log_calls() -> usize {
     LOG_CALLS.load(Ordering::Relaxed)
+}
+
+/// How many panics the FMU caught and reported (in this process).
+pub fn internal_errors() -> usize {
+    INTERNAL_ERRORS.load(Ordering::Relaxed)
 }
 
 /// The last logged message.
