@@ -270,10 +270,8 @@ fn fuzzed_states_and_setters_are_refused_or_give_finite_outputs() {
                     b[i] = rng.next() as u8;
                 }
             }
-            if m != 0 || rng.below(2) == 0 {
-                if b.len() >= 8 {
-                    fix_checksum(&mut b);
-                }
+            if (m != 0 || rng.below(2) == 0) && b.len() >= 8 {
+                fix_checksum(&mut b);
             }
             dog.begin(|| format!("case {case}: deserialize, mutation {m}, {} bytes", b.len()));
             let mut s: fmi2FMUstate = std::ptr::null_mut();
