@@ -44,8 +44,11 @@
 //! records; zero before the first step. The end-effector error is
 //! `|e|` computed without overflow.
 
-use crate::closed_loop::{track, ControlTiming, Interp};
+use crate::closed_loop::{track, ControlTiming};
 use crate::control::{ComputedTorque, ComputedTorqueConfig, Gains};
+use crate::control_loop::{
+    ControlLoop, ControlLoopConfig, Interpolation, ReferenceSource, StepTimes,
+};
 use crate::dynamics::{Disturbances, DynamicsParams, ModelScale, UrvmDynamics};
 use crate::error::{check_finite, Error, Result};
 use crate::fmi::model::{put_f64, put_f64s, Model, StateReader};
@@ -225,38 +228,34 @@ enum Plant {
 }
 
 impl Plant {
-    fn kin(&self) -> &KinematicLoop {
+    fn resolver_mut(&mut self) -> &mut Resolver {
         match self {
-            Plant::Kinematic(lp) => lp,
-            Plant::Dynamic(d) => &d.kin,
+            Plant::Kinematic(lp) => lp.resolver_mut(),
+            Plant::Dynamic(d) => d.control.resolver_mut(),
         }
     }
 
-    fn kin_mut(&mut self) -> &mut KinematicLoop {
+    /// The reference `q_d` now (the initial state before the first step).
+    fn reference_state(&self) -> &[f64] {
         match self {
-            Plant::Kinematic(lp) => lp,
-            Plant::Dynamic(d) => &mut d.kin,
+            Plant::Kinematic(lp) => lp.state(),
+            Plant::Dynamic(d) if d.control.has_reference() => d.control.integrated_reference(),
+            Plant::Dynamic(d) => d.plant.q(),
         }
     }
 }
 
-/// The loop of Fig. 3 with the dynamics: the kinematic loop's reference over
-/// each step is interpolated (cubic Hermite) and tracked by the computed-torque
-/// controller on the plant. The arithmetic is that of
-/// [`crate::closed_loop::ClosedLoop::step`] with an integrated reference (the
-/// shared [`track`]), with the kinematic loop advanced when the step is taken
-/// (rather than one step ahead) and the rate at the step's end taken with
-/// [`Resolver::preview`], so that a step may have any length.
+/// The loop of Fig. 3 with the dynamics: the vehicle's controller
+/// ([`ControlLoop`] with an integrated, Hermite-interpolated reference: the
+/// loop arithmetic of [`crate::closed_loop::ClosedLoop`]) tracked on the
+/// plant by the shared [`track`] (Eq. 22 at the RK4 stages, or held). The
+/// reference's rate at a step's end is previewed with the internal step `dt`,
+/// so that a step may have any length.
 #[derive(Debug, Clone)]
 struct DynamicLoop {
-    kin: KinematicLoop,
-    controller: ComputedTorque,
+    control: ControlLoop,
     plant: crate::dynamics::Plant,
     timing: ControlTiming,
-    q0: Vec<f64>,
-    v0: Vec<f64>,
-    q1: Vec<f64>,
-    v1: Vec<f64>,
     qs: Vec<f64>,
     vs: Vec<f64>,
     acc: Vec<f64>,
@@ -264,21 +263,25 @@ struct DynamicLoop {
 }
 
 impl DynamicLoop {
-    fn new(kin: KinematicLoop, cfg: &Config, d: &DynamicConfig) -> Result<Self> {
+    fn new(resolver: Resolver, cfg: &Config, d: &DynamicConfig) -> Result<Self> {
         let n = cfg.model.n_dof();
         let dynamics = UrvmDynamics::new(&cfg.model, d.plant.clone())?;
-        let controller = ComputedTorque::new(&cfg.model, &d.plant, d.controller.clone())?;
+        let law = ComputedTorque::new(&cfg.model, &d.plant, d.controller.clone())?;
         let plant = crate::dynamics::Plant::new(dynamics, &cfg.q0, &vec![0.0; n])?;
+        let control = ControlLoop::new(
+            resolver,
+            law,
+            ControlLoopConfig {
+                reference: ReferenceSource::Integrated,
+                interpolation: Interpolation::Hermite,
+                integrator: Integrator::Rk4,
+            },
+        )?;
         let z = vec![0.0; n];
         Ok(DynamicLoop {
-            kin,
-            controller,
+            control,
             plant,
             timing: d.timing,
-            q0: z.clone(),
-            v0: z.clone(),
-            q1: z.clone(),
-            v1: z.clone(),
             qs: z.clone(),
             vs: z.clone(),
             acc: z.clone(),
@@ -294,49 +297,27 @@ impl DynamicLoop {
         t_next: f64,
         h: f64,
         dt: f64,
-        mut reference: F,
+        reference: F,
         dist: &Disturbances,
     ) -> Result<()> {
-        self.q0.copy_from_slice(self.kin.state());
-        self.kin.step_from(t, h, &mut reference)?;
-        self.v0.copy_from_slice(self.kin.qdot());
-        self.q1.copy_from_slice(self.kin.state());
-        let r1 = reference(t_next);
-        self.kin
-            .resolver_mut()
-            .preview(&self.q1, &r1, dt, &mut self.v1)?;
+        let times = StepTimes {
+            t,
+            h,
+            t_next,
+            h_next: dt,
+        };
+        self.control.advance(self.plant.q(), times, reference)?;
         let DynamicLoop {
             plant,
-            controller,
+            control,
             timing,
-            q0,
-            v0,
-            q1,
-            v1,
             qs,
             vs,
             acc,
             tau,
-            ..
         } = self;
-        let interp = Interp {
-            h,
-            measured: false,
-            q0,
-            v0,
-            q1,
-            v1,
-            v_prev: v0,
-        };
-        track(
-            plant,
-            controller,
-            &interp,
-            *timing,
-            dist,
-            tau,
-            (qs, vs, acc),
-        )?;
+        let (interp, law) = control.stage_parts();
+        track(plant, law, &interp, *timing, dist, tau, (qs, vs, acc))?;
         check_finite("plant state", self.plant.q())
     }
 }
@@ -362,16 +343,15 @@ impl LoopModel {
     pub fn new(layout: Layout, v: &Values) -> Result<LoopModel> {
         let cfg = Config::from_values(&layout, v)?;
         let resolver = Resolver::new(cfg.model.clone(), cfg.params.clone())?;
-        let lp = KinematicLoop::new(
-            resolver,
-            cfg.trajectory.clone(),
-            &cfg.q0,
-            cfg.dt,
-            Integrator::Rk4,
-        )?;
         let plant = match &cfg.dynamics {
-            Some(d) => Plant::Dynamic(Box::new(DynamicLoop::new(lp, &cfg, d)?)),
-            None => Plant::Kinematic(Box::new(lp)),
+            Some(d) => Plant::Dynamic(Box::new(DynamicLoop::new(resolver, &cfg, d)?)),
+            None => Plant::Kinematic(Box::new(KinematicLoop::new(
+                resolver,
+                cfg.trajectory.clone(),
+                &cfg.q0,
+                cfg.dt,
+                Integrator::Rk4,
+            )?)),
         };
         let z = vec![0.0; layout.n_dof];
         Ok(LoopModel {
@@ -454,10 +434,7 @@ impl Model for LoopModel {
         if self.retuned == self.cfg.params {
             return Ok(());
         }
-        self.plant
-            .kin_mut()
-            .resolver_mut()
-            .set_params(&self.retuned)?;
+        self.plant.resolver_mut().set_params(&self.retuned)?;
         self.cfg.params.clone_from(&self.retuned);
         Ok(())
     }
@@ -490,13 +467,9 @@ impl Model for LoopModel {
         let t = self.time();
         let r = self.reference(t);
         let [q_ref, qdot_ref, qd, tau] = &mut self.out;
-        q_ref.copy_from_slice(self.plant.kin().state());
+        q_ref.copy_from_slice(self.plant.reference_state());
         let dt = self.cfg.dt;
-        let d = self
-            .plant
-            .kin_mut()
-            .resolver_mut()
-            .preview(q_ref, &r, dt, qdot_ref)?;
+        let d = self.plant.resolver_mut().preview(q_ref, &r, dt, qdot_ref)?;
         qd.copy_from_slice(qdot_ref);
         tau.fill(0.0);
         let (ee, ep) = match &self.plant {
@@ -536,7 +509,6 @@ impl Model for LoopModel {
     }
 
     fn save_state(&self, b: &mut Vec<u8>) {
-        let lp = self.plant.kin();
         put_f64(b, self.anchor);
         b.extend_from_slice(&self.k.to_le_bytes());
         let c = &self.cmd;
@@ -550,53 +522,29 @@ impl Model for LoopModel {
                 c.since,
             ],
         );
-        put_f64s(b, lp.state());
-        put_f64s(b, lp.qdot());
-        let mem = lp.resolver().memory();
-        b.push(u8::from(mem.prev_rho.is_some()));
-        put_f64(b, mem.prev_rho.unwrap_or(0.0));
-        b.push(u8::from(mem.prev_pose.is_some()));
-        put_f64s(b, &mem.prev_pose.unwrap_or([0.0; 3]));
-        // Latch: 0 none, 1 with the station error, 2 with the station target.
-        let (tag, l) = match mem.latch {
-            None => (0u8, [0.0; 5]),
-            Some(l) => {
-                let (t, st) = match l.station {
-                    StationLatch::Error(e) => (1, e),
-                    StationLatch::Target(x) => (2, x),
-                };
-                (t, [l.gamma, l.rho_dot, st[0], st[1], st[2]])
+        match &self.plant {
+            Plant::Kinematic(lp) => {
+                put_f64s(b, lp.state());
+                put_f64s(b, lp.qdot());
+                put_resolver_memory(b, &lp.resolver().memory());
             }
-        };
-        b.push(tag);
-        put_f64s(b, &l);
-        if let Plant::Dynamic(d) = &self.plant {
-            put_f64s(b, d.plant.q());
-            put_f64s(b, d.plant.qd());
-            put_f64(b, d.plant.time());
-            put_f64s(b, &d.tau);
+            Plant::Dynamic(d) => {
+                let mut m = vec![0.0; d.control.memory_len()];
+                d.control
+                    .save_memory(&mut m)
+                    .expect("a buffer of memory_len");
+                put_f64s(b, &m);
+                put_f64s(b, d.plant.q());
+                put_f64s(b, d.plant.qd());
+                put_f64(b, d.plant.time());
+                put_f64s(b, &d.tau);
+            }
         }
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> std::result::Result<(), String> {
         let n = self.layout.n_dof;
         let mut r = StateReader::new(bytes);
-        let bounded = |r: &mut StateReader, what: &str| -> std::result::Result<f64, String> {
-            let x = r.finite(what)?;
-            if x.abs() <= STATE_BOUND {
-                Ok(x)
-            } else {
-                Err(format!(
-                    "{what} = {x:e} in the model state is beyond {STATE_BOUND:e}"
-                ))
-            }
-        };
-        let many = |r: &mut StateReader, what: &str, out: &mut [f64]| {
-            for x in out.iter_mut() {
-                *x = bounded(r, what)?;
-            }
-            Ok::<(), String>(())
-        };
         let anchor = bounded(&mut r, "anchor")?;
         let k = r.u64()?;
         if k as f64 * self.cfg.dt > STATE_BOUND {
@@ -604,59 +552,30 @@ impl Model for LoopModel {
         }
         let mut c = [0.0; 5];
         many(&mut r, "command", &mut c)?;
-        let (mut q, mut qdot) = (vec![0.0; n], vec![0.0; n]);
-        many(&mut r, "q_d", &mut q)?;
-        many(&mut r, "q'_d", &mut qdot)?;
-        let flag = |r: &mut StateReader, what: &str| match r.u8()? {
-            0 => Ok(false),
-            1 => Ok(true),
-            x => Err(format!("{what} flag {x} in the model state is not 0 or 1")),
-        };
-        let has_rho = flag(&mut r, "prev_rho")?;
-        let rho = bounded(&mut r, "prev_rho")?;
-        let has_pose = flag(&mut r, "prev_pose")?;
-        let mut pose = [0.0; 3];
-        many(&mut r, "prev_pose", &mut pose)?;
-        let tag = r.u8()?;
-        let mut l = [0.0; 5];
-        many(&mut r, "latch", &mut l)?;
-        let station = [l[2], l[3], l[4]];
-        let latch = match tag {
-            0 => None,
-            1 => Some(StationLatch::Error(station)),
-            2 => Some(StationLatch::Target(station)),
-            t => return Err(format!("invalid resolver latch tag {t} in the model state")),
-        }
-        .map(|station| StepLatch {
-            gamma: l[0],
-            rho_dot: l[1],
-            station,
-        });
-        let dynamic = matches!(self.plant, Plant::Dynamic(_));
-        let mut plant = (vec![0.0; n], vec![0.0; n], 0.0, vec![0.0; n]);
-        if dynamic {
-            many(&mut r, "plant q", &mut plant.0)?;
-            many(&mut r, "plant q'", &mut plant.1)?;
-            plant.2 = bounded(&mut r, "plant time")?;
-            many(&mut r, "tau", &mut plant.3)?;
-        }
-        r.finish()?;
-        // Everything read and checked: apply (the model is fresh, so a
-        // failure below leaves nothing the caller keeps).
-        let memory = ResolverMemory {
-            prev_rho: has_rho.then_some(rho),
-            prev_pose: has_pose.then_some(pose),
-            latch,
-        };
-        let lp = self.plant.kin_mut();
-        lp.restore_state(&q, &qdot, 0).map_err(|e| e.to_string())?;
-        lp.resolver_mut().set_memory(memory);
-        if let Plant::Dynamic(d) = &mut self.plant {
-            d.plant
-                .set_state(&plant.0, &plant.1)
-                .map_err(|e| e.to_string())?;
-            d.plant.set_time(plant.2).map_err(|e| e.to_string())?;
-            d.tau.copy_from_slice(&plant.3);
+        match &mut self.plant {
+            Plant::Kinematic(lp) => {
+                let (mut q, mut qdot) = (vec![0.0; n], vec![0.0; n]);
+                many(&mut r, "q_d", &mut q)?;
+                many(&mut r, "q'_d", &mut qdot)?;
+                let memory = read_resolver_memory(&mut r)?;
+                r.finish()?;
+                lp.restore_state(&q, &qdot, 0).map_err(|e| e.to_string())?;
+                lp.resolver_mut().set_memory(memory);
+            }
+            Plant::Dynamic(d) => {
+                let mut m = vec![0.0; d.control.memory_len()];
+                many(&mut r, "controller memory", &mut m)?;
+                let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                many(&mut r, "plant q", &mut q)?;
+                many(&mut r, "plant q'", &mut qd)?;
+                let time = bounded(&mut r, "plant time")?;
+                many(&mut r, "tau", &mut tau)?;
+                r.finish()?;
+                d.control.restore_memory(&m).map_err(|e| e.to_string())?;
+                d.plant.set_state(&q, &qd).map_err(|e| e.to_string())?;
+                d.plant.set_time(time).map_err(|e| e.to_string())?;
+                d.tau.copy_from_slice(&tau);
+            }
         }
         self.anchor = anchor;
         self.k = k;
@@ -700,6 +619,81 @@ impl Model for LoopModel {
             log(&msg);
         }
     }
+}
+
+/// The next number of a saved state: finite and within [`STATE_BOUND`].
+fn bounded(r: &mut StateReader, what: &str) -> std::result::Result<f64, String> {
+    let x = r.finite(what)?;
+    if x.abs() <= STATE_BOUND {
+        Ok(x)
+    } else {
+        Err(format!(
+            "{what} = {x:e} in the model state is beyond {STATE_BOUND:e}"
+        ))
+    }
+}
+
+/// Fill `out` with [`bounded`] numbers.
+fn many(r: &mut StateReader, what: &str, out: &mut [f64]) -> std::result::Result<(), String> {
+    for x in out.iter_mut() {
+        *x = bounded(r, what)?;
+    }
+    Ok(())
+}
+
+/// The resolver's memory: for `prev_rho` and `prev_pose` a presence byte and
+/// the values (1 and 3 f64); for the latch a tag (0 none, 1 station error,
+/// 2 station target) and `gamma`, `rho_dot`, the station triple.
+fn put_resolver_memory(b: &mut Vec<u8>, mem: &ResolverMemory) {
+    b.push(u8::from(mem.prev_rho.is_some()));
+    put_f64(b, mem.prev_rho.unwrap_or(0.0));
+    b.push(u8::from(mem.prev_pose.is_some()));
+    put_f64s(b, &mem.prev_pose.unwrap_or([0.0; 3]));
+    let (tag, l) = match mem.latch {
+        None => (0u8, [0.0; 5]),
+        Some(l) => {
+            let (t, st) = match l.station {
+                StationLatch::Error(e) => (1, e),
+                StationLatch::Target(x) => (2, x),
+            };
+            (t, [l.gamma, l.rho_dot, st[0], st[1], st[2]])
+        }
+    };
+    b.push(tag);
+    put_f64s(b, &l);
+}
+
+fn read_resolver_memory(r: &mut StateReader) -> std::result::Result<ResolverMemory, String> {
+    let flag = |r: &mut StateReader, what: &str| match r.u8()? {
+        0 => Ok(false),
+        1 => Ok(true),
+        x => Err(format!("{what} flag {x} in the model state is not 0 or 1")),
+    };
+    let has_rho = flag(r, "prev_rho")?;
+    let rho = bounded(r, "prev_rho")?;
+    let has_pose = flag(r, "prev_pose")?;
+    let mut pose = [0.0; 3];
+    many(r, "prev_pose", &mut pose)?;
+    let tag = r.u8()?;
+    let mut l = [0.0; 5];
+    many(r, "latch", &mut l)?;
+    let station = [l[2], l[3], l[4]];
+    let latch = match tag {
+        0 => None,
+        1 => Some(StationLatch::Error(station)),
+        2 => Some(StationLatch::Target(station)),
+        t => return Err(format!("invalid resolver latch tag {t} in the model state")),
+    }
+    .map(|station| StepLatch {
+        gamma: l[0],
+        rho_dot: l[1],
+        station,
+    });
+    Ok(ResolverMemory {
+        prev_rho: has_rho.then_some(rho),
+        prev_pose: has_pose.then_some(pose),
+        latch,
+    })
 }
 
 /// `sqrt(a^2 + b^2)` without overflow or underflow: the plain formula (bit
