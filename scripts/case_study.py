@@ -64,10 +64,9 @@ CLI_COLUMNS = {
 
 
 def simulate(fmu: str, md, scheme: str, dynamics: bool):
-    items = [i.name for i in md.typeDefinitions[0].items]
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
     t0 = time.perf_counter()
-    res = simulate_fmu(fmu, start_values={"scheme": items.index(scheme), "dynamics": dynamics},
+    res = simulate_fmu(fmu, start_values={"scheme": scheme, "dynamics": dynamics},
                        output_interval=STEP, output=outputs)
     return res, time.perf_counter() - t0
 
