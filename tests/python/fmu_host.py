@@ -27,6 +27,15 @@ def resource_uri(unzipdir) -> bytes:
     passes it): the FMU reads its structure from there."""
     return (pathlib.Path(unzipdir) / "resources").as_uri().encode()
 
+def rss_kib() -> int:
+    """The resident set size of this process (KiB)."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    raise RuntimeError("no VmRSS")
+
+
 STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
 

@@ -14,7 +14,7 @@ import _ctypes
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_host import Host, Log, make_callbacks, resource_uri
+from fmu_host import Host, Log, make_callbacks, resource_uri, rss_kib
 
 ERROR = 3
 HEADER = 48  # src/fmi/serialize.rs
@@ -119,14 +119,6 @@ def test_huge_inputs_are_refused_and_outputs_stay_finite(unzipdir, name):
     h.run(1, 0.01)
     assert all(math.isfinite(x) for x in h.get(h.outputs))
     h.free()
-
-
-def rss_kib() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    raise RuntimeError("no VmRSS")
 
 
 def test_loading_and_unloading_the_library_does_not_leak(unzipdir, md, tmp_path):

@@ -3,7 +3,7 @@ do not grow the process's memory."""
 
 import numpy as np
 
-from fmu_host import Host, Log, make_callbacks, resource_uri
+from fmu_host import Host, Log, make_callbacks, resource_uri, rss_kib
 
 
 def test_reset_then_rerun_is_the_first_run(unzipdir):
@@ -23,14 +23,6 @@ def test_reset_then_rerun_is_the_first_run(unzipdir):
     assert np.array_equal(h.run(100, 0.01), default.run(100, 0.01))
     h.free()
     default.free()
-
-
-def rss_kib() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    raise RuntimeError("no VmRSS")
 
 
 def test_a_thousand_instantiate_free_cycles_do_not_grow_memory(unzipdir, md):

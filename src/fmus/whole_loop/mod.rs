@@ -247,6 +247,14 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
     let n = arm.n_links();
     let n_dof = arm.n_dof();
     let mut t = VariableTable::new();
+    // Push `vars`; the value reference of the first.
+    let block = |t: &mut VariableTable, vars: Vec<Variable>| {
+        let mut first = u32::MAX;
+        for v in vars {
+            first = first.min(t.push(v));
+        }
+        first
+    };
     let scheme_list = Scheme::ALL
         .iter()
         .map(|s| s.name())
@@ -301,93 +309,92 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
         .param(arm.model.r())
         .min(0.0),
     );
-    let mut link = 0;
-    for i in 0..n {
-        let vr = t.push(
-            Variable::real(
-                format!("geometry.l[{}]", i + 1),
-                "m",
-                format!("Length of arm link {}", i + 1),
-            )
-            .param(arm.model.links()[i])
-            .min(1e-6),
-        );
-        if i == 0 {
-            link = vr;
-        }
-    }
+    let link = block(
+        &mut t,
+        (0..n)
+            .map(|i| {
+                Variable::real(
+                    format!("geometry.l[{}]", i + 1),
+                    "m",
+                    format!("Length of arm link {}", i + 1),
+                )
+                .param(arm.model.links()[i])
+                .min(1e-6)
+            })
+            .collect(),
+    );
     let (q_units, rate_units) = coordinate_units(n_dof);
     let names = coordinate_names(n, false, "");
-    let mut q0 = 0;
-    for i in 0..n_dof {
-        let vr = t.push(
-            Variable::real(
-                format!("q0.{}", names[i]),
-                q_units[i],
-                format!("Initial {}", coordinate_what(i)),
-            )
-            .param(d.q0[i])
-            .range(-Q_BOUND[usize::from(i >= 2)], Q_BOUND[usize::from(i >= 2)]),
-        );
-        if i == 0 {
-            q0 = vr;
-        }
-    }
+    let q0 = block(
+        &mut t,
+        (0..n_dof)
+            .map(|i| {
+                Variable::real(
+                    format!("q0.{}", names[i]),
+                    q_units[i],
+                    format!("Initial {}", coordinate_what(i)),
+                )
+                .param(d.q0[i])
+                .range(-Q_BOUND[usize::from(i >= 2)], Q_BOUND[usize::from(i >= 2)])
+            })
+            .collect(),
+    );
     let order = {
         let mut o = vec!["x_v".to_string(), "y_v".into(), "psi".into()];
         o.extend((1..=n).map(|i| format!("q{i}")));
         o.join(", ")
     };
-    let mut winv = 0;
-    for (i, name) in names.iter().enumerate() {
-        let vr = t.push(
-            Variable::real(
-                format!("resolver.Winv[{}]", i + 1),
-                "1",
-                format!(
-                    "Diagonal entry {} of the inverse weighting matrix W^-1 (Eq. 20; order {order}); larger values allow more motion of {name}",
-                    i + 1,
-                ),
-            )
-            .param(d.params.winv[i])
-            .min(1e-12),
-        );
-        if i == 0 {
-            winv = vr;
-        }
-    }
-    let mut kp = 0;
-    for (i, axis) in ["x", "y"].iter().enumerate() {
-        let vr = t.push(
-            Variable::real(
-                format!("resolver.Kp[{}]", i + 1),
-                "1/s",
-                format!("Primary-task (end-effector {axis}) error gain K_p (Eq. 16)"),
-            )
-            .param(d.params.kp[i])
-            .tunable()
-            .min(0.0),
-        );
-        if i == 0 {
-            kp = vr;
-        }
-    }
-    let mut ks = 0;
-    for (i, axis) in ["x_v", "y_v", "psi"].iter().enumerate() {
-        let vr = t.push(
-            Variable::real(
-                format!("resolver.Ks[{}]", i + 1),
-                "1/s",
-                format!("Secondary-task (station keeping, {axis}) error gain K_s (Eq. 16)"),
-            )
-            .param(d.params.ks[i])
-            .tunable()
-            .min(0.0),
-        );
-        if i == 0 {
-            ks = vr;
-        }
-    }
+    let winv = block(
+        &mut t,
+        names.iter().enumerate()
+            .map(|(i, name)| {
+        Variable::real(
+            format!("resolver.Winv[{}]", i + 1),
+            "1",
+            format!(
+                "Diagonal entry {} of the inverse weighting matrix W^-1 (Eq. 20; order {order}); larger values allow more motion of {name}",
+                i + 1,
+            ),
+        )
+        .param(d.params.winv[i])
+        .min(1e-12)
+            })
+            .collect(),
+    );
+    let kp = block(
+        &mut t,
+        ["x", "y"]
+            .iter()
+            .enumerate()
+            .map(|(i, axis)| {
+                Variable::real(
+                    format!("resolver.Kp[{}]", i + 1),
+                    "1/s",
+                    format!("Primary-task (end-effector {axis}) error gain K_p (Eq. 16)"),
+                )
+                .param(d.params.kp[i])
+                .tunable()
+                .min(0.0)
+            })
+            .collect(),
+    );
+    let ks = block(
+        &mut t,
+        ["x_v", "y_v", "psi"]
+            .iter()
+            .enumerate()
+            .map(|(i, axis)| {
+                Variable::real(
+                    format!("resolver.Ks[{}]", i + 1),
+                    "1/s",
+                    format!("Secondary-task (station keeping, {axis}) error gain K_s (Eq. 16)"),
+                )
+                .param(d.params.ks[i])
+                .tunable()
+                .min(0.0)
+            })
+            .collect(),
+    );
     let lambda = t.push(
         Variable::real(
             "resolver.lambda",
@@ -419,7 +426,7 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
         .range(1.0, MAX_WAYPOINTS as f64),
     );
     let goal = *d.waypoints.last().expect("two waypoints");
-    let mut waypoint = 0;
+    let waypoint = t.len() as u32;
     for i in 0..MAX_WAYPOINTS {
         let p = d.waypoints.get(i).copied().unwrap_or(goal);
         for (a, axis) in ["x", "y"].iter().enumerate() {
@@ -428,7 +435,7 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
             } else {
                 ""
             };
-            let vr = t.push(
+            t.push(
                 Variable::real(
                     format!("trajectory.waypoint[{}].{axis}", i + 1),
                     "m",
@@ -440,15 +447,12 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
                 .param(p[a])
                 .range(-Q_BOUND[0], Q_BOUND[0]),
             );
-            if i == 0 && a == 0 {
-                waypoint = vr;
-            }
         }
     }
-    let mut duration = 0;
+    let duration = t.len() as u32;
     for j in 0..MAX_WAYPOINTS - 1 {
         let dur = if j == 0 { d.cs.duration } else { 5.0 };
-        let vr = t.push(
+        t.push(
             Variable::real(
                 format!("trajectory.duration[{}]", j + 1),
                 "s",
@@ -462,9 +466,6 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
             .param(dur)
             .min(1e-3),
         );
-        if j == 0 {
-            duration = vr;
-        }
     }
     let kc = t.push(
         Variable::real(
@@ -527,64 +528,56 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
         .param(d.plant.fluid_density)
         .min(0.0),
     );
-    let mut current = 0;
-    for (i, axis) in ["x", "y"].iter().enumerate() {
-        let vr = t.push(
-            Variable::real(
-                format!("current.{axis}"),
-                "m/s",
-                format!("Water current, world {axis} (uniform, constant between communication points; the controller does not know it)"),
-            )
-            .param(0.0)
-            .tunable()
-            .range(-100.0, 100.0),
-        );
-        if i == 0 {
-            current = vr;
-        }
-    }
+    let current = block(
+        &mut t,
+        ["x", "y"].iter().enumerate()
+            .map(|(i, axis)| {
+        Variable::real(
+            format!("current.{axis}"),
+            "m/s",
+            format!("Water current, world {axis} (uniform, constant between communication points; the controller does not know it)"),
+        )
+        .param(0.0)
+        .tunable()
+        .range(-100.0, 100.0)
+            })
+            .collect(),
+    );
     let cmd_vars = [
         ("cmd.x", "m", d.waypoints[0][0], Q_BOUND[0], "Pilot's end-effector position command x (world frame); used when external_reference = true"),
         ("cmd.y", "m", d.waypoints[0][1], Q_BOUND[0], "Pilot's end-effector position command y (world frame); used when external_reference = true"),
         ("cmd.vx", "m/s", 0.0, V_BOUND, "Pilot's end-effector velocity command x; within a communication step the position command is extrapolated with it"),
         ("cmd.vy", "m/s", 0.0, V_BOUND, "Pilot's end-effector velocity command y; within a communication step the position command is extrapolated with it"),
     ];
-    let mut cmd = 0;
-    for (i, (name, unit, start, bound, desc)) in cmd_vars.iter().enumerate() {
-        let vr = t.push(
-            Variable::real(*name, unit, *desc)
-                .input(*start)
-                .range(-bound, *bound),
-        );
-        if i == 0 {
-            cmd = vr;
-        }
-    }
+    let cmd = block(
+        &mut t,
+        cmd_vars
+            .iter()
+            .enumerate()
+            .map(|(i, (name, unit, start, bound, desc))| {
+                Variable::real(*name, unit, *desc)
+                    .input(*start)
+                    .range(-bound, *bound)
+            })
+            .collect(),
+    );
     let deps: Vec<u32> = (cmd..cmd + 4).collect();
     let ext = [
         ("ext.Fx", "N", "External force on the vehicle at its centre of mass, world x (a tether, a push); acts on the plant (dynamics = true), ignored by the kinematics-only loop"),
         ("ext.Fy", "N", "External force on the vehicle at its centre of mass, world y; acts on the plant (dynamics = true)"),
         ("ext.Mz", "N.m", "External yaw moment on the vehicle; acts on the plant (dynamics = true)"),
     ];
-    let mut f_ext = 0;
-    for (i, (name, unit, desc)) in ext.iter().enumerate() {
-        let vr = t.push(
-            Variable::real(*name, unit, *desc)
-                .input(0.0)
-                .range(-F_BOUND, F_BOUND),
-        );
-        if i == 0 {
-            f_ext = vr;
-        }
-    }
-    let block = |t: &mut VariableTable, vars: Vec<Variable>| {
-        let mut first = u32::MAX;
-        for v in vars {
-            let vr = t.push(v);
-            first = first.min(vr);
-        }
-        first
-    };
+    let f_ext = block(
+        &mut t,
+        ext.iter()
+            .enumerate()
+            .map(|(i, (name, unit, desc))| {
+                Variable::real(*name, unit, *desc)
+                    .input(0.0)
+                    .range(-F_BOUND, F_BOUND)
+            })
+            .collect(),
+    );
     let q = block(
         &mut t,
         (0..n_dof)
