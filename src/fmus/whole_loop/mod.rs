@@ -530,8 +530,9 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
     );
     let current = block(
         &mut t,
-        ["x", "y"].iter().enumerate()
-            .map(|(i, axis)| {
+        ["x", "y"]
+            .iter()
+            .map(|axis| {
         Variable::real(
             format!("current.{axis}"),
             "m/s",
@@ -553,8 +554,7 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
         &mut t,
         cmd_vars
             .iter()
-            .enumerate()
-            .map(|(i, (name, unit, start, bound, desc))| {
+            .map(|(name, unit, start, bound, desc)| {
                 Variable::real(*name, unit, *desc)
                     .input(*start)
                     .range(-bound, *bound)
@@ -570,8 +570,7 @@ fn build(arm: &ArmStructure) -> (VariableTable, Layout) {
     let f_ext = block(
         &mut t,
         ext.iter()
-            .enumerate()
-            .map(|(i, (name, unit, desc))| {
+            .map(|(name, unit, desc)| {
                 Variable::real(*name, unit, *desc)
                     .input(0.0)
                     .range(-F_BOUND, F_BOUND)
