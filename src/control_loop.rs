@@ -35,7 +35,7 @@
 //!
 //! # Memory
 //! [`ControlLoop::save_memory`] writes everything a tick reads or a getter
-//! returns (the resolver's [`ResolverMemory`], the reference state, the last
+//! returns (the resolver's [`crate::resolver::ResolverMemory`], the reference state, the last
 //! tick's outputs) into [`ControlLoop::memory_len`] `f64`s;
 //! [`ControlLoop::restore_memory`] checks such a buffer (layout tag, flags,
 //! finiteness) and refuses anything a loop could not have written, without
@@ -53,8 +53,15 @@
 use crate::control::ComputedTorque;
 use crate::dynamics::SaturationReport;
 use crate::error::{check_finite, check_len, Error, Result};
-use crate::resolver::{Diagnostics, Resolver, ResolverMemory, StationLatch, StepLatch};
-use crate::simulation::{Integrator, StepInfo, Stepper};
+mod memory;
+
+use self::memory::{
+    parse_memory, write_diagnostics, write_resolver_memory, Reader, Writer, MEMORY_SCALARS,
+    MEMORY_TAG, MEMORY_VECTORS,
+};
+use crate::reference::ReferenceGenerator;
+use crate::resolver::{Diagnostics, Resolver};
+use crate::simulation::{Integrator, StepInfo};
 use crate::trajectory::TaskSample;
 
 /// Where the resolver's state `q_d` comes from.
@@ -266,40 +273,17 @@ impl Frame {
     }
 }
 
-/// What is rolled back when a tick fails.
-#[derive(Debug, Clone)]
-struct Backup {
-    memory: ResolverMemory,
-    q: Vec<f64>,
-}
-
 /// The vehicle's controller (Fig. 3: "RR" and "MC"): see the module docs.
 /// [`ControlLoop::tick`] and [`ControlLoop::advance`] do not allocate.
 #[derive(Debug, Clone)]
 pub struct ControlLoop {
-    resolver: Resolver,
+    /// The resolver and its integrated reference `q_d`.
+    reference: ReferenceGenerator,
     law: ComputedTorque,
     config: ControlLoopConfig,
-    /// The reference integrator; its state is `q_d` at the next tick.
-    stepper: Stepper,
-    /// A tick (or step) since construction or reset: the loop has its own
-    /// reference state and a previous rate.
-    primed: bool,
     cur: Frame,
     next: Frame,
-    backup: Backup,
 }
-
-/// Layout tag of a saved memory (first entry).
-const MEMORY_TAG: f64 = 20_261_215.01;
-/// Entries of a saved memory besides the `n_dof`-long vectors: tag, primed,
-/// `h`, saturation bits, the step's time and command (7), the diagnostics
-/// (16), the resolver's memory (13).
-const MEMORY_SCALARS: usize = 4 + 7 + DIAG_LEN + RESOLVER_MEMORY_LEN;
-/// Vectors of a saved memory: the reference state and a frame's nine.
-const MEMORY_VECTORS: usize = 10;
-const DIAG_LEN: usize = 16;
-const RESOLVER_MEMORY_LEN: usize = 13;
 
 impl ControlLoop {
     /// A loop of `resolver` and the computed-torque law `law` (for the same
@@ -314,19 +298,12 @@ impl ControlLoop {
                 "its model's geometry differs from the resolver's",
             ));
         }
-        let q = vec![0.0; n];
         Ok(ControlLoop {
-            stepper: Stepper::new(config.integrator, 1.0, &q),
-            resolver,
+            reference: ReferenceGenerator::new(resolver, config.integrator),
             law,
             config,
-            primed: false,
             cur: Frame::new(n),
             next: Frame::new(n),
-            backup: Backup {
-                memory: ResolverMemory::default(),
-                q,
-            },
         })
     }
 
@@ -342,13 +319,13 @@ impl ControlLoop {
 
     /// The resolver.
     pub fn resolver(&self) -> &Resolver {
-        &self.resolver
+        self.reference.resolver()
     }
 
     /// The resolver, mutably (a retune with [`Resolver::set_params`], or a
     /// [`Resolver::preview`]).
     pub fn resolver_mut(&mut self) -> &mut Resolver {
-        &mut self.resolver
+        self.reference.resolver_mut()
     }
 
     /// The computed-torque law.
@@ -365,9 +342,7 @@ impl ControlLoop {
     /// with `q''_d = 0`, and the resolver's memory is cleared; the outputs are
     /// zero.
     pub fn reset(&mut self) {
-        self.resolver.reset();
-        self.primed = false;
-        self.stepper.q_mut().fill(0.0);
+        self.reference.reset();
         self.cur.clear();
         self.next.clear();
     }
@@ -375,7 +350,7 @@ impl ControlLoop {
     /// Whether the loop has a reference state (a tick since construction or
     /// [`ControlLoop::reset`]).
     pub fn has_reference(&self) -> bool {
-        self.primed
+        self.reference.is_primed()
     }
 
     /// `q_d(t_k)` of the last tick: the reference that [`ControlLoop::tau`]
@@ -396,7 +371,7 @@ impl ControlLoop {
 
     /// The reference state the next tick starts from (`q_d(t_k+1)`, integrated).
     pub fn integrated_reference(&self) -> &[f64] {
-        self.stepper.q()
+        self.reference.state()
     }
 
     /// The actuator command of the last tick `[F_x, F_y, N, tau_1..]` (WORLD
@@ -451,7 +426,7 @@ impl ControlLoop {
         let cmd = *command;
         self.prepare(q, StepTimes::single(0.0, h), reset_reference, |_| cmd)?;
         if let Err(e) = self.control_at_tick(q, qd) {
-            self.rollback();
+            self.reference.rollback();
             return Err(e);
         }
         self.commit();
@@ -508,9 +483,8 @@ impl ControlLoop {
         self.cur.interp(self.config.interpolation)
     }
 
-    /// Compute the step into `self.next`, with a backup of what it changes
-    /// elsewhere (the resolver's memory, the reference state); on error that
-    /// is restored.
+    /// Compute the step into `self.next`; on error the reference is rolled
+    /// back (see [`ReferenceGenerator::prepare`]).
     fn prepare<F: FnMut(f64) -> TaskSample>(
         &mut self,
         q: &[f64],
@@ -518,51 +492,51 @@ impl ControlLoop {
         reset_reference: bool,
         mut reference: F,
     ) -> Result<()> {
-        self.resolver.model().check_state(q)?;
-        for (name, v) in [("h", times.h), ("h_next", times.h_next)] {
-            if !v.is_finite() {
-                return Err(Error::NonFinite { what: name });
-            }
-            if v <= 0.0 {
-                return Err(Error::invalid(name, format!("must be > 0, got {v:e}")));
-            }
+        if !times.h_next.is_finite() {
+            return Err(Error::NonFinite { what: "h_next" });
         }
-        self.backup.memory = self.resolver.memory();
-        self.backup.q.copy_from_slice(self.stepper.q());
-        let out = self.prepare_inner(q, times, reset_reference, &mut reference);
+        if times.h_next <= 0.0 {
+            return Err(Error::invalid(
+                "h_next",
+                format!("must be > 0, got {:e}", times.h_next),
+            ));
+        }
+        let from_measurement =
+            reset_reference || self.config.reference == ReferenceSource::Measured;
+        let primed = self.reference.is_primed();
+        let info = self
+            .reference
+            .prepare(q, from_measurement, times.t, times.h, &mut reference)?;
+        let out = self.frame_after(primed, times, info, &mut reference);
         if out.is_err() {
-            self.rollback();
+            self.reference.rollback();
         }
         out
     }
 
-    fn prepare_inner<F: FnMut(f64) -> TaskSample>(
+    /// The rest of `self.next` after the reference step.
+    fn frame_after<F: FnMut(f64) -> TaskSample>(
         &mut self,
-        q: &[f64],
+        primed: bool,
         times: StepTimes,
-        reset_reference: bool,
+        info: StepInfo,
         reference: &mut F,
     ) -> Result<()> {
         let n = self.n_dof();
-        if reset_reference || !self.primed || self.config.reference == ReferenceSource::Measured {
-            self.stepper.q_mut().copy_from_slice(q);
-        }
         let f = &mut self.next;
-        f.q0.copy_from_slice(self.stepper.q());
-        let info =
-            self.stepper
-                .advance_from(&mut self.resolver, times.t, times.h, &mut *reference)?;
-        f.v0.copy_from_slice(self.stepper.qdot());
-        if self.primed {
+        f.q0.copy_from_slice(self.reference.state_at_start());
+        f.v0.copy_from_slice(self.reference.rate());
+        if primed {
             f.v_prev.copy_from_slice(&self.cur.v0);
         } else {
             f.v_prev.copy_from_slice(&f.v0);
         }
-        check_finite_numerical("the integrated reference", self.stepper.q())?;
-        f.q1.copy_from_slice(self.stepper.q());
+        f.q1.copy_from_slice(self.reference.state());
         if self.config.interpolation == Interpolation::Hermite {
             let r1 = reference(times.t_next);
-            self.resolver.preview(&f.q1, &r1, times.h_next, &mut f.v1)?;
+            self.reference
+                .resolver_mut()
+                .preview(&f.q1, &r1, times.h_next, &mut f.v1)?;
         } else {
             f.v1.copy_from_slice(&f.v0);
         }
@@ -579,18 +553,12 @@ impl ControlLoop {
                 }
             };
         }
-        check_finite_numerical("the reference acceleration", &f.acc)?;
-        Ok(())
-    }
-
-    fn rollback(&mut self) {
-        self.resolver.set_memory(self.backup.memory);
-        self.stepper.q_mut().copy_from_slice(&self.backup.q);
+        check_finite_numerical("the reference acceleration", &f.acc)
     }
 
     fn commit(&mut self) {
         std::mem::swap(&mut self.cur, &mut self.next);
-        self.primed = true;
+        self.reference.commit();
     }
 
     /// Number of `f64` of a saved memory: `10 n_dof + 40`.
@@ -609,8 +577,8 @@ impl ControlLoop {
         check_len("memory buffer", self.memory_len(), buf.len())?;
         let mut w = Writer { buf, pos: 0 };
         w.put(MEMORY_TAG);
-        w.put(f64::from(u8::from(self.primed)));
-        w.slice(self.stepper.q());
+        w.put(f64::from(u8::from(self.reference.is_primed())));
+        w.slice(self.reference.state());
         for v in self.cur.vectors() {
             w.slice(v);
         }
@@ -622,7 +590,7 @@ impl ControlLoop {
         w.slice(&info.reference.velocity);
         w.slice(&info.reference.acceleration);
         write_diagnostics(&mut w, &info.diagnostics);
-        write_resolver_memory(&mut w, &self.resolver.memory());
+        write_resolver_memory(&mut w, &self.resolver().memory());
         debug_assert_eq!(w.pos, w.buf.len());
         Ok(())
     }
@@ -638,15 +606,15 @@ impl ControlLoop {
         let parsed = parse_memory(buf, n)?;
         // Pass 2: apply.
         let mut r = Reader { buf, pos: 2 };
-        self.stepper.q_mut().copy_from_slice(r.take(n));
+        let q = r.take(n);
         for v in self.cur.vectors_mut() {
             v.copy_from_slice(r.take(n));
         }
-        self.primed = parsed.primed;
+        self.reference.restore(q, &self.cur.v0, parsed.primed);
         self.cur.h = parsed.h;
         self.cur.saturation = parsed.saturation;
         self.cur.info = parsed.info;
-        self.resolver.set_memory(parsed.memory);
+        self.resolver_mut().set_memory(parsed.memory);
         Ok(())
     }
 }
@@ -659,240 +627,6 @@ fn check_finite_numerical(what: &str, v: &[f64]) -> Result<()> {
             what: format!("{what} is not finite"),
         })
     }
-}
-
-struct Writer<'a> {
-    buf: &'a mut [f64],
-    pos: usize,
-}
-
-impl Writer<'_> {
-    fn put(&mut self, v: f64) {
-        self.buf[self.pos] = v;
-        self.pos += 1;
-    }
-
-    fn slice(&mut self, s: &[f64]) {
-        self.buf[self.pos..self.pos + s.len()].copy_from_slice(s);
-        self.pos += s.len();
-    }
-
-    fn option(&mut self, v: Option<&[f64]>, len: usize) {
-        match v {
-            Some(s) => {
-                self.put(1.0);
-                self.slice(s);
-            }
-            None => {
-                self.put(0.0);
-                for _ in 0..len {
-                    self.put(0.0);
-                }
-            }
-        }
-    }
-}
-
-struct Reader<'a> {
-    buf: &'a [f64],
-    pos: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> &'a [f64] {
-        let s = &self.buf[self.pos..self.pos + n];
-        self.pos += n;
-        s
-    }
-
-    fn get(&mut self) -> f64 {
-        self.take(1)[0]
-    }
-
-    fn finite(&mut self, what: &'static str) -> Result<f64> {
-        let v = self.get();
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(invalid_memory(what, "is not finite"))
-        }
-    }
-
-    fn array<const N: usize>(&mut self, what: &'static str) -> Result<[f64; N]> {
-        let s = self.take(N);
-        check_finite(what, s).map_err(|_| invalid_memory(what, "is not finite"))?;
-        Ok(std::array::from_fn(|i| s[i]))
-    }
-
-    /// A flag 0 or 1.
-    fn flag(&mut self, what: &'static str) -> Result<bool> {
-        let v = self.get();
-        if v.to_bits() == 0f64.to_bits() {
-            Ok(false)
-        } else if v == 1.0 {
-            Ok(true)
-        } else {
-            Err(invalid_memory(what, "is not a flag (0 or 1)"))
-        }
-    }
-
-    fn option<const N: usize>(&mut self, what: &'static str) -> Result<Option<[f64; N]>> {
-        let present = self.flag(what)?;
-        let v = self.array::<N>(what)?;
-        Ok(present.then_some(v))
-    }
-}
-
-fn invalid_memory(what: &'static str, why: &str) -> Error {
-    Error::invalid("memory", format!("{what} {why}"))
-}
-
-fn write_diagnostics(w: &mut Writer, d: &Diagnostics) {
-    w.put(d.rho);
-    w.put(d.sigma_min);
-    w.put(d.k);
-    w.put(d.gamma);
-    w.put(d.rho_dot);
-    w.slice(&d.end_effector);
-    w.slice(&d.ep);
-    w.slice(&d.es);
-    // `conflict` is NaN for the schemes that have none.
-    let has_conflict = !d.conflict.is_nan();
-    w.put(f64::from(u8::from(has_conflict)));
-    w.put(if has_conflict { d.conflict } else { 0.0 });
-    w.put(d.damping);
-}
-
-fn read_diagnostics(r: &mut Reader) -> Result<Diagnostics> {
-    let mut d = Diagnostics {
-        rho: r.finite("diagnostics.rho")?,
-        sigma_min: r.finite("diagnostics.sigma_min")?,
-        k: r.finite("diagnostics.k")?,
-        gamma: r.finite("diagnostics.gamma")?,
-        rho_dot: r.finite("diagnostics.rho_dot")?,
-        end_effector: r.array("diagnostics.end_effector")?,
-        ep: r.array("diagnostics.ep")?,
-        es: r.array("diagnostics.es")?,
-        ..Diagnostics::default()
-    };
-    let has_conflict = r.flag("diagnostics.conflict flag")?;
-    let c = r.finite("diagnostics.conflict")?;
-    d.conflict = if has_conflict { c } else { f64::NAN };
-    d.damping = r.finite("diagnostics.damping")?;
-    Ok(d)
-}
-
-fn write_resolver_memory(w: &mut Writer, m: &ResolverMemory) {
-    w.option(m.prev_rho.as_ref().map(std::slice::from_ref), 1);
-    w.option(m.prev_pose.as_ref().map(|p| &p[..]), 3);
-    match m.latch {
-        Some(l) => {
-            w.put(1.0);
-            w.put(l.gamma);
-            w.put(l.rho_dot);
-            let (kind, v) = match l.station {
-                StationLatch::Error(e) => (0.0, e),
-                StationLatch::Target(x) => (1.0, x),
-            };
-            w.put(kind);
-            w.slice(&v);
-        }
-        None => {
-            for _ in 0..7 {
-                w.put(0.0);
-            }
-        }
-    }
-}
-
-fn read_resolver_memory(r: &mut Reader) -> Result<ResolverMemory> {
-    let prev_rho = r.option::<1>("resolver.prev_rho")?.map(|v| v[0]);
-    let prev_pose = r.option::<3>("resolver.prev_pose")?;
-    let present = r.flag("resolver.latch flag")?;
-    let gamma = r.finite("resolver.latch.gamma")?;
-    let rho_dot = r.finite("resolver.latch.rho_dot")?;
-    let target = r.flag("resolver.latch.station kind")?;
-    let v = r.array::<3>("resolver.latch.station")?;
-    let latch = present.then_some(StepLatch {
-        gamma,
-        rho_dot,
-        station: if target {
-            StationLatch::Target(v)
-        } else {
-            StationLatch::Error(v)
-        },
-    });
-    Ok(ResolverMemory {
-        prev_rho,
-        prev_pose,
-        latch,
-    })
-}
-
-/// The scalars of a checked memory buffer.
-struct ParsedMemory {
-    primed: bool,
-    h: f64,
-    saturation: SaturationReport,
-    info: StepInfo,
-    memory: ResolverMemory,
-}
-
-fn parse_memory(buf: &[f64], n: usize) -> Result<ParsedMemory> {
-    let mut r = Reader { buf, pos: 0 };
-    if r.get().to_bits() != MEMORY_TAG.to_bits() {
-        return Err(invalid_memory(
-            "the layout tag",
-            "is not a control loop's (not a saved memory, or another version)",
-        ));
-    }
-    let primed = r.flag("the primed flag")?;
-    let vectors = r.take(MEMORY_VECTORS * n);
-    if !vectors.iter().all(|v| v.is_finite()) {
-        return Err(invalid_memory(
-            "a reference or output vector",
-            "is not finite",
-        ));
-    }
-    let h = r.finite("h")?;
-    if h < 0.0 {
-        return Err(invalid_memory("h", "is negative"));
-    }
-    let bits = r.get();
-    let max_bits = if n >= 64 {
-        u64::MAX as f64
-    } else {
-        ((1u64 << n) - 1) as f64
-    };
-    if !(bits >= 0.0 && bits <= max_bits && bits.fract() == 0.0) {
-        return Err(invalid_memory(
-            "the saturation flags",
-            "are not flags of the channels",
-        ));
-    }
-    let saturation = SaturationReport::from_bits(bits as u64);
-    let time = r.finite("the step's time")?;
-    let position = r.array("the command position")?;
-    let velocity = r.array("the command velocity")?;
-    let acceleration = r.array("the command acceleration")?;
-    let diagnostics = read_diagnostics(&mut r)?;
-    let memory = read_resolver_memory(&mut r)?;
-    debug_assert_eq!(r.pos, buf.len());
-    Ok(ParsedMemory {
-        primed,
-        h,
-        saturation,
-        info: StepInfo {
-            time,
-            reference: TaskSample {
-                position,
-                velocity,
-                acceleration,
-            },
-            diagnostics,
-        },
-        memory,
-    })
 }
 
 /// The reference over one step: cubic Hermite between `(q0, v0)` and
