@@ -16,6 +16,7 @@ pub mod dynamics;
 pub mod error;
 pub mod ffi;
 pub mod fmi;
+pub mod fmus;
 pub mod model;
 pub mod reference;
 
