@@ -1,0 +1,240 @@
+//! `urvm fmu`: the three FMUs of one arm, from the same shared library, and
+//! the system structure files that wire the controller to the plant.
+//!
+//! ```text
+//! urvm fmu [--links 1,1,1] [--r 1] [--out-dir fmu] [--lib target/release/liburvm.so]
+//! ```
+//! writes into the output folder (default `fmu/`):
+//!
+//! | file | what |
+//! |---|---|
+//! | `urvm.fmu` | the whole loop of Fig. 3 ([`super::whole_loop`]) |
+//! | `urvm_controller.fmu` | the controller ([`super::controller`]) |
+//! | `urvm_plant.fmu` | the plant ([`super::plant`]) |
+//! | `urvm_loop.ssp` | SSP 1.0: `SystemStructure.ssd` and the two component FMUs in `resources/` |
+//! | `urvm_loop_osp/OspSystemStructure.xml` | libcosim's system structure, beside copies of the two component FMUs |
+//!
+//! The arm (`--links`: 1 to [`super::MAX_FMU_LINKS`] lengths in m, comma
+//! separated; `--r`: the vehicle's lever to the first joint, m) is the FMUs'
+//! structure (`resources/structure.txt`), part of their GUIDs. The system
+//! structure files run the case study: every parameter at its start value
+//! (written out as initial values), a communication step of
+//! [`LOOP_STEP`] (one controller tick per step), from 0 to [`LOOP_STOP`].
+//! See [`super::system_structure`] for their content.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::fmi::model::ModelDefinition;
+use crate::fmi::package::{build_fmu, default_library};
+use crate::fmi::structure::Structure;
+use crate::model::UrvmModel;
+
+use super::system_structure::{osp, pack_ssp, ssd, Component, Experiment};
+use super::dynamic_parameters::COMPONENT_UNITS;
+use super::{controller, plant, whole_loop, ArmStructure};
+
+/// Communication step of the composed loop in the structure files (s).
+pub const LOOP_STEP: f64 = 1e-3;
+/// Stop time of the composed loop (s): the case study's 10 s trajectory and
+/// 2 s of hold.
+pub const LOOP_STOP: f64 = 12.0;
+/// File name of the SSP archive.
+pub const SSP_FILE: &str = "urvm_loop.ssp";
+/// Folder of the OSP system structure (beside the FMUs it names).
+pub const OSP_DIR: &str = "urvm_loop_osp";
+/// The OSP system structure's file name (libcosim's convention).
+pub const OSP_FILE: &str = "OspSystemStructure.xml";
+/// The outputs the SSP declares as connectors besides the wired ones, so that
+/// a master records them.
+pub const OBSERVED: &[&str] = &[
+    "plant.ee.x",
+    "plant.ee.y",
+    "plant.energy.kinetic",
+    "controller.ee.x_ref",
+    "controller.ee.y_ref",
+    "controller.rho",
+    "controller.k",
+    "controller.gamma",
+];
+
+/// What `urvm fmu` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bundle {
+    /// Every file written, with its size (bytes) and, for an FMU, its GUID.
+    pub files: Vec<(PathBuf, u64, Option<String>)>,
+    /// The arm.
+    pub model: UrvmModel,
+}
+
+fn io(what: &str, e: impl std::fmt::Display) -> Error {
+    Error::invalid("urvm fmu", format!("{what}: {e}"))
+}
+
+fn size(p: &Path) -> Result<u64> {
+    Ok(std::fs::metadata(p)
+        .map_err(|e| io(&format!("reading {}", p.display()), e))?
+        .len())
+}
+
+/// The definition of the model `id` for `arm`.
+pub fn definition_for(id: &str, arm: &ArmStructure) -> Result<Box<dyn ModelDefinition>> {
+    let s = Structure::new(id, &arm.entries());
+    super::definition(&s).map_err(|e| Error::invalid("structure", e))
+}
+
+/// The controller and plant of `arm` as the components of the structure files.
+pub fn components(arm: &ArmStructure) -> Result<Vec<Component>> {
+    let c = definition_for(controller::MODEL_IDENTIFIER, arm)?;
+    let p = definition_for(plant::MODEL_IDENTIFIER, arm)?;
+    Ok(vec![
+        Component::of(
+            "controller",
+            &format!("{}.fmu", controller::MODEL_IDENTIFIER),
+            c.as_ref(),
+        ),
+        Component::of("plant", &format!("{}.fmu", plant::MODEL_IDENTIFIER), p.as_ref()),
+    ])
+}
+
+/// The experiment of the structure files.
+pub fn loop_experiment() -> Experiment {
+    Experiment {
+        start: 0.0,
+        stop: LOOP_STOP,
+        step: LOOP_STEP,
+    }
+}
+
+/// Write the three FMUs of `arm` and the structure files into `dir`, with
+/// the binary `lib`; the whole-loop FMU goes to `whole_loop_path` if given
+/// (else `dir/urvm.fmu`).
+pub fn build_all(
+    arm: &ArmStructure,
+    dir: &Path,
+    whole_loop_path: Option<&Path>,
+    lib: &Path,
+) -> Result<Bundle> {
+    std::fs::create_dir_all(dir).map_err(|e| io(&format!("creating {}", dir.display()), e))?;
+    let mut files = Vec::new();
+    let mut fmu = |id: &str, path: Option<&Path>| -> Result<PathBuf> {
+        let def = definition_for(id, arm)?;
+        let path = path.map_or_else(|| dir.join(format!("{id}.fmu")), Path::to_path_buf);
+        let packed = build_fmu(def.as_ref(), &path, lib)?;
+        files.push((packed.path.clone(), packed.size, Some(packed.guid)));
+        Ok(path)
+    };
+    fmu(whole_loop::MODEL_IDENTIFIER, whole_loop_path)?;
+    let c = fmu(controller::MODEL_IDENTIFIER, None)?;
+    let p = fmu(plant::MODEL_IDENTIFIER, None)?;
+    let comps = components(arm)?;
+    let exp = loop_experiment();
+    let ssp = dir.join(SSP_FILE);
+    let text = ssd("urvm_loop", &comps, OBSERVED, COMPONENT_UNITS, &exp)?;
+    pack_ssp(&ssp, &text, &[&c, &p])?;
+    files.push((ssp.clone(), size(&ssp)?, None));
+    let od = dir.join(OSP_DIR);
+    std::fs::create_dir_all(&od).map_err(|e| io(&format!("creating {}", od.display()), e))?;
+    for f in [&c, &p] {
+        let to = od.join(f.file_name().expect("an FMU file name"));
+        std::fs::copy(f, &to).map_err(|e| io(&format!("copying {}", f.display()), e))?;
+        files.push((to.clone(), size(&to)?, None));
+    }
+    let ox = od.join(OSP_FILE);
+    std::fs::write(&ox, osp(&comps, &exp)?)
+        .map_err(|e| io(&format!("writing {}", ox.display()), e))?;
+    files.push((ox.clone(), size(&ox)?, None));
+    Ok(Bundle {
+        files,
+        model: arm.model.clone(),
+    })
+}
+
+/// `urvm fmu [--links L1,L2,..] [--r R] [--out-dir DIR] [--out FILE] [--lib PATH]`
+/// (`--out FILE`: the whole-loop FMU's path, the other files beside it).
+pub fn fmu_command(args: &[String], out: &mut dyn Write) -> Result<()> {
+    let d = UrvmModel::default();
+    let mut links: Vec<f64> = d.links().to_vec();
+    let mut r = d.r();
+    let mut dir = None;
+    let mut whole = None;
+    let mut lib = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| Error::invalid("urvm fmu", format!("{name} needs a value")))
+        };
+        match a.as_str() {
+            "--links" => {
+                let v = value("--links")?;
+                links = v
+                    .split(',')
+                    .map(|x| {
+                        x.trim().parse::<f64>().map_err(|_| {
+                            Error::invalid("--links", format!("`{x}` is not a length (m)"))
+                        })
+                    })
+                    .collect::<Result<_>>()?;
+            }
+            "--r" => {
+                let v = value("--r")?;
+                r = v
+                    .parse()
+                    .map_err(|_| Error::invalid("--r", format!("`{v}` is not a length (m)")))?;
+            }
+            "--out-dir" => dir = Some(PathBuf::from(value("--out-dir")?)),
+            "--out" => whole = Some(PathBuf::from(value("--out")?)),
+            "--lib" => lib = Some(PathBuf::from(value("--lib")?)),
+            other => {
+                return Err(Error::invalid(
+                    "urvm fmu",
+                    format!(
+                        "unknown option `{other}` (known: --links, --r, --out-dir, --out, --lib)"
+                    ),
+                ))
+            }
+        }
+    }
+    if links.is_empty() || links.len() > super::MAX_FMU_LINKS {
+        return Err(Error::invalid(
+            "--links",
+            format!(
+                "an FMU's arm has 1 to {} links, got {}",
+                super::MAX_FMU_LINKS,
+                links.len()
+            ),
+        ));
+    }
+    let arm = ArmStructure {
+        model: UrvmModel::new(r, &links)?,
+    };
+    // The structure file must read back as this arm (e.g. lengths in range).
+    ArmStructure::from_structure(&Structure::new("urvm", &arm.entries()), &[])
+        .map_err(|e| Error::invalid("urvm fmu", e))?;
+    let dir = match (dir, &whole) {
+        (Some(d), _) => d,
+        (None, Some(w)) => w
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        (None, None) => PathBuf::from("fmu"),
+    };
+    let lib = lib.unwrap_or_else(default_library);
+    let b = build_all(&arm, &dir, whole.as_deref(), &lib)?;
+    writeln!(
+        out,
+        "arm: r = {} m, links {:?} m; binary {}",
+        arm.model.r(),
+        arm.model.links(),
+        lib.display()
+    )
+    .map_err(|e| io("output", e))?;
+    for (p, n, guid) in &b.files {
+        let g = guid.as_ref().map_or(String::new(), |g| format!(", GUID {g}"));
+        writeln!(out, "wrote {} ({n} bytes{g})", p.display()).map_err(|e| io("output", e))?;
+    }
+    Ok(())
+}
