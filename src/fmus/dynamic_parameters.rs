@@ -89,12 +89,9 @@ const LINK_FIELDS: &[LinkField] = &[
         "added-mass coefficient C_a normal to the axis (strip theory: C_a rho pi d^2/4 per metre)",
         |l| &mut l.added_mass_coefficient,
     ),
-    (
-        "axial_added_mass",
-        "kg",
-        "added mass along the axis",
-        |l| &mut l.axial_added_mass,
-    ),
+    ("axial_added_mass", "kg", "added mass along the axis", |l| {
+        &mut l.axial_added_mass
+    }),
     (
         "drag_coefficient",
         "1",

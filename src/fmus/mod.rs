@@ -7,6 +7,7 @@
 //! | model (`modelIdentifier`) | module | what |
 //! |---|---|---|
 //! | `urvm` | [`whole_loop`] | the loop of Fig. 3: resolver, computed torque and URVM plant, in one FMU |
+//! | `urvm_plant` | [`plant`] | the URVM dynamics of Eq. 21 alone, driven by `tau_*` inputs |
 //!
 //! # Structure keys of the URVM models ([`ArmStructure`])
 //! - `links`: the arm's link lengths (m), comma separated, 1 to
@@ -26,6 +27,9 @@ use crate::fmi::variables::{unit, UnitDef};
 use crate::model::{UrvmModel, VEHICLE_DOF};
 use crate::resolver::Scheme;
 
+pub mod dynamic_parameters;
+pub mod plant;
+pub mod system_structure;
 pub mod whole_loop;
 
 /// Largest number of arm links of an FMU (its variable table and saved
@@ -36,9 +40,10 @@ pub const MAX_FMU_LINKS: usize = 16;
 pub fn definition(structure: &Structure) -> Result<Box<dyn ModelDefinition>, String> {
     match structure.model() {
         whole_loop::MODEL_IDENTIFIER => Ok(Box::new(whole_loop::WholeLoop::new(structure)?)),
+        plant::MODEL_IDENTIFIER => Ok(Box::new(plant::PlantDefinition::new(structure)?)),
         other => Err(format!(
             "the structure names model `{other}`, this library serves: {}",
-            [whole_loop::MODEL_IDENTIFIER].join(", ")
+            [whole_loop::MODEL_IDENTIFIER, plant::MODEL_IDENTIFIER].join(", ")
         )),
     }
 }

@@ -206,15 +206,25 @@ impl PlantDefinition {
                 Variable::real(
                     format!("current.{axis}"),
                     "m/s",
-                    format!("Water current, world {axis} (uniform; held over the communication step)"),
+                    format!(
+                        "Water current, world {axis} (uniform; held over the communication step)"
+                    ),
                 )
                 .input(0.0),
             );
         }
         let wrench = t.len() as u32;
         for (name, unit, what) in [
-            ("ext.Fx", "N", "External force on the vehicle at its centre of mass, world x (a tether, a push)"),
-            ("ext.Fy", "N", "External force on the vehicle at its centre of mass, world y"),
+            (
+                "ext.Fx",
+                "N",
+                "External force on the vehicle at its centre of mass, world x (a tether, a push)",
+            ),
+            (
+                "ext.Fy",
+                "N",
+                "External force on the vehicle at its centre of mass, world y",
+            ),
             ("ext.Mz", "N.m", "External yaw moment on the vehicle"),
         ] {
             t.push(Variable::real(name, unit, what).input(0.0));
@@ -235,7 +245,10 @@ impl PlantDefinition {
                 Variable::real(
                     rates[i].clone(),
                     vu[i],
-                    format!("Rate of the {} of the plant (world frame for the vehicle)", coordinate_what(i)),
+                    format!(
+                        "Rate of the {} of the plant (world frame for the vehicle)",
+                        coordinate_what(i)
+                    ),
                 )
                 .output(&[]),
             );
@@ -421,7 +434,13 @@ impl Model for PlantModel {
             self.anchor = target;
             self.k = 0;
         }
-        if self.plant.q().iter().chain(self.plant.qd()).all(|x| x.is_finite()) {
+        if self
+            .plant
+            .q()
+            .iter()
+            .chain(self.plant.qd())
+            .all(|x| x.is_finite())
+        {
             Ok(())
         } else {
             Err(Error::Numerical {
@@ -581,8 +600,10 @@ mod tests {
         for _ in 0..12 {
             p.rk4_step(1e-3, v.slice(l.tau, n), &dist).unwrap();
         }
-        p.rk4_step(0.0125 - 0.012, v.slice(l.tau, n), &dist).unwrap();
-        p.rk4_step(0.013 - 0.0125, v.slice(l.tau, n), &dist).unwrap();
+        p.rk4_step(0.0125 - 0.012, v.slice(l.tau, n), &dist)
+            .unwrap();
+        p.rk4_step(0.013 - 0.0125, v.slice(l.tau, n), &dist)
+            .unwrap();
         let mut out = v.clone();
         a.write_outputs(&mut out).unwrap();
         for i in 0..n {
@@ -628,6 +649,9 @@ mod tests {
             .unwrap()
             .vr;
         v.set(am, 1e6);
-        assert!(def.validate(&v).unwrap_err().contains("positive semi-definite"));
+        assert!(def
+            .validate(&v)
+            .unwrap_err()
+            .contains("positive semi-definite"));
     }
 }

@@ -284,7 +284,9 @@ pub fn ssd(
                         || (p.kind == PortKind::Output && k.from == c.name))
             });
             let watched = p.kind == PortKind::Output
-                && observed.iter().any(|o| *o == format!("{}.{}", c.name, p.name));
+                && observed
+                    .iter()
+                    .any(|o| *o == format!("{}.{}", c.name, p.name));
             if !(wired || watched) {
                 continue;
             }
@@ -438,7 +440,8 @@ pub fn pack_ssp(out: &Path, ssd: &str, fmus: &[&Path]) -> Result<()> {
     // An FMU is a zip already: store it as is.
     let stored = deflated.compression_method(CompressionMethod::Stored);
     let zerr = |e: zip::result::ZipError| io("writing the SSP", e);
-    z.start_file("SystemStructure.ssd", deflated).map_err(zerr)?;
+    z.start_file("SystemStructure.ssd", deflated)
+        .map_err(zerr)?;
     z.write_all(ssd.as_bytes())
         .map_err(|e| io("writing the SSP", e))?;
     z.add_directory("resources/", deflated).map_err(zerr)?;
@@ -520,6 +523,9 @@ mod tests {
             ..twice[1].clone()
         });
         let e = connections(&twice).unwrap_err().to_string();
-        assert!(e.contains("two components have an output for controller.vehicle.x"), "{e}");
+        assert!(
+            e.contains("two components have an output for controller.vehicle.x"),
+            "{e}"
+        );
     }
 }
