@@ -7,9 +7,11 @@
 
 #![warn(missing_docs)]
 
+pub mod case_study;
 pub mod cli;
 pub mod closed_loop;
 pub mod control;
+pub mod control_loop;
 pub mod dynamics;
 pub mod error;
 pub mod ffi;
@@ -17,6 +19,8 @@ pub mod fmi;
 pub mod fmus;
 pub mod model;
 
+pub use case_study::CaseStudy;
+pub use control_loop::{ControlLoop, ControlLoopConfig};
 pub use error::{Error, Result};
 pub use model::UrvmModel;
 pub mod jacobian;

@@ -12,7 +12,7 @@
 //! the scheme starts at `dexterous-strict`, the one that works through the
 //! dynamics (Eq. 19 as printed is `scheme = "dexterous"`).
 
-use crate::cli::CaseStudy;
+use crate::case_study::CaseStudy;
 use crate::control::{DEFAULT_KC, DEFAULT_KV};
 use crate::dynamics::DynamicsParams;
 use crate::fmi::model::{Model, ModelDefinition, ModelInfo};

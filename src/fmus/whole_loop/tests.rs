@@ -3,7 +3,7 @@
 //! model; the model against the CLI, bit for bit.
 
 use super::*;
-use crate::cli::CaseStudy;
+use crate::case_study::CaseStudy;
 use crate::fmi::instance::{Instance, Logger};
 use crate::fmi::serialize::Snapshot;
 use crate::fmi::state::MachineState;
