@@ -10,7 +10,7 @@
 //! urvm compare  [--dt S] [--integrator euler|rk4]
 //! urvm schemes
 //! urvm model-description [--out FILE]
-//! urvm fmu [--out fmu/urvm.fmu] [--lib target/release/liburvm.so]
+//! urvm fmu [--links L1,L2,..] [--r R] [--out-dir fmu] [--out FILE] [--lib target/release/liburvm.so]
 //! urvm help [COMMAND] | --help | -h | --version
 //! ```
 //!
@@ -395,31 +395,11 @@ fn model_description_cmd(args: &[String], out: &mut dyn Write) -> Result<()> {
     }
 }
 
-/// `urvm fmu [--out FILE] [--lib PATH]`: pack the FMU.
+/// `urvm fmu [--links L1,L2,..] [--r R] [--out-dir DIR] [--out FILE] [--lib PATH]`:
+/// the three FMUs and the system structure files (see
+/// [`crate::fmus::bundle`]).
 fn fmu_cmd(args: &[String], out: &mut dyn Write) -> Result<()> {
-    let io = |e: std::io::Error| Error::Numerical {
-        what: format!("I/O error: {e}"),
-    };
-    let (path, lib) = out_and_lib(args, true)?;
-    let path = std::path::PathBuf::from(path.unwrap_or_else(|| "fmu/urvm.fmu".into()));
-    let lib = lib
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(crate::fmi::package::default_library);
-    let def = crate::fmus::whole_loop::WholeLoop::paper();
-    let p = crate::fmi::package::build_fmu(&def, &path, &lib)?;
-    writeln!(
-        out,
-        "wrote {} ({} bytes, GUID {}) from {}",
-        p.path.display(),
-        p.size,
-        p.guid,
-        lib.display()
-    )
-    .map_err(io)?;
-    for e in &p.entries {
-        writeln!(out, "  {e}").map_err(io)?;
-    }
-    Ok(())
+    crate::fmus::bundle::fmu_command(args, out)
 }
 
 /// The Markdown comparison table of README.md.
@@ -477,8 +457,13 @@ const SCHEMES_HELP: &str = "  urvm schemes
 const MODEL_DESCRIPTION_HELP: &str = "  urvm model-description [--out FILE]
       the FMI 2.0 modelDescription.xml of the FMU, generated from its variable table";
 
-const FMU_HELP: &str = "  urvm fmu [--out fmu/urvm.fmu] [--lib target/release/liburvm.so]
-      pack the FMI 2.0 Co-Simulation FMU from the built shared library";
+const FMU_HELP: &str = "  urvm fmu [--links 1,1,1] [--r 1] [--out-dir fmu] [--out FILE] [--lib target/release/liburvm.so]
+      pack, from the built shared library, the FMI 2.0 Co-Simulation FMUs of an arm of
+      1 to 16 links (--links: lengths in m; --r: vehicle centre to first joint, m):
+      urvm.fmu (the whole loop of Fig. 3), urvm_controller.fmu, urvm_plant.fmu, and
+      the loop of the two as urvm_loop.ssp (SSP 1.0) and urvm_loop_osp/ (libcosim's
+      OspSystemStructure.xml beside copies of the two); --out FILE: the whole-loop
+      FMU's path (the others beside it)";
 
 const HELP_HELP: &str = "  urvm help [COMMAND]   (also urvm --help, urvm -h; urvm --version)
       this help, or the help of COMMAND";

@@ -31,8 +31,8 @@ use crate::fmi::package::{build_fmu, default_library};
 use crate::fmi::structure::Structure;
 use crate::model::UrvmModel;
 
-use super::system_structure::{osp, pack_ssp, ssd, Component, Experiment};
 use super::dynamic_parameters::COMPONENT_UNITS;
+use super::system_structure::{osp, pack_ssp, ssd, Component, Experiment};
 use super::{controller, plant, whole_loop, ArmStructure};
 
 /// Communication step of the composed loop in the structure files (s).
@@ -94,7 +94,11 @@ pub fn components(arm: &ArmStructure) -> Result<Vec<Component>> {
             &format!("{}.fmu", controller::MODEL_IDENTIFIER),
             c.as_ref(),
         ),
-        Component::of("plant", &format!("{}.fmu", plant::MODEL_IDENTIFIER), p.as_ref()),
+        Component::of(
+            "plant",
+            &format!("{}.fmu", plant::MODEL_IDENTIFIER),
+            p.as_ref(),
+        ),
     ])
 }
 
@@ -233,7 +237,9 @@ pub fn fmu_command(args: &[String], out: &mut dyn Write) -> Result<()> {
     )
     .map_err(|e| io("output", e))?;
     for (p, n, guid) in &b.files {
-        let g = guid.as_ref().map_or(String::new(), |g| format!(", GUID {g}"));
+        let g = guid
+            .as_ref()
+            .map_or(String::new(), |g| format!(", GUID {g}"));
         writeln!(out, "wrote {} ({n} bytes{g})", p.display()).map_err(|e| io("output", e))?;
     }
     Ok(())

@@ -291,7 +291,12 @@ impl ControllerDefinition {
                 Variable::real(
                     format!("trajectory.duration[{}]", j + 1),
                     "s",
-                    format!("Duration of trajectory segment {} (waypoint {} to {})", j + 1, j + 1, j + 2),
+                    format!(
+                        "Duration of trajectory segment {} (waypoint {} to {})",
+                        j + 1,
+                        j + 1,
+                        j + 2
+                    ),
                 )
                 .param(d)
                 .min(1e-6),
@@ -335,7 +340,10 @@ impl ControllerDefinition {
                 Variable::real(
                     names[i].clone(),
                     qu[i],
-                    format!("Measured {} (the plant's output of that name), read at each tick", coordinate_what(i)),
+                    format!(
+                        "Measured {} (the plant's output of that name), read at each tick",
+                        coordinate_what(i)
+                    ),
                 )
                 .input(q0[i]),
             );
@@ -346,7 +354,10 @@ impl ControllerDefinition {
                 Variable::real(
                     rates[i].clone(),
                     vu[i],
-                    format!("Measured rate of the {} (world frame for the vehicle), read at each tick", coordinate_what(i)),
+                    format!(
+                        "Measured rate of the {} (world frame for the vehicle), read at each tick",
+                        coordinate_what(i)
+                    ),
                 )
                 .input(0.0),
             );
@@ -372,20 +383,21 @@ impl ControllerDefinition {
                 .output(&[]),
             );
         }
-        let push_ref = |t: &mut VariableTable, names: Vec<String>, units: &[&'static str], what: &str| {
-            let first = t.len() as u32;
-            for (i, name) in names.into_iter().enumerate() {
-                t.push(
-                    Variable::real(
-                        name,
-                        units[i],
-                        format!("{what} of the {} at the last tick", coordinate_what(i)),
-                    )
-                    .output(&[]),
-                );
-            }
-            first
-        };
+        let push_ref =
+            |t: &mut VariableTable, names: Vec<String>, units: &[&'static str], what: &str| {
+                let first = t.len() as u32;
+                for (i, name) in names.into_iter().enumerate() {
+                    t.push(
+                        Variable::real(
+                            name,
+                            units[i],
+                            format!("{what} of the {} at the last tick", coordinate_what(i)),
+                        )
+                        .output(&[]),
+                    );
+                }
+                first
+            };
         let q_ref = push_ref(
             &mut t,
             coordinate_names(nl, false, "_ref"),
@@ -398,7 +410,9 @@ impl ControllerDefinition {
             &vu,
             "Rate reference q'_d (the resolver's rate at q_d)",
         );
-        let au: Vec<&'static str> = (0..n).map(|i| if i < 2 { "m/s2" } else { "rad/s2" }).collect();
+        let au: Vec<&'static str> = (0..n)
+            .map(|i| if i < 2 { "m/s2" } else { "rad/s2" })
+            .collect();
         let qdd_ref = push_ref(
             &mut t,
             acceleration_names(nl),
@@ -418,11 +432,31 @@ impl ControllerDefinition {
         }
         let diagnostics = t.len() as u32;
         for (name, unit, what) in [
-            ("rho", "m2", "Mobility index rho (Eq. 17) at q_d of the last tick"),
-            ("k", "1", "Shaping function k(rho) (Fig. 1) of the last tick"),
-            ("gamma", "1", "Switch gamma of the last tick (Sec. 3.3; continuous for dexterous-strict)"),
-            ("rho_dot", "m2/s", "d rho/dt that decided gamma at the last tick"),
-            ("sigma_min", "1", "Smallest singular value of the collective Jacobian at the last tick"),
+            (
+                "rho",
+                "m2",
+                "Mobility index rho (Eq. 17) at q_d of the last tick",
+            ),
+            (
+                "k",
+                "1",
+                "Shaping function k(rho) (Fig. 1) of the last tick",
+            ),
+            (
+                "gamma",
+                "1",
+                "Switch gamma of the last tick (Sec. 3.3; continuous for dexterous-strict)",
+            ),
+            (
+                "rho_dot",
+                "m2/s",
+                "d rho/dt that decided gamma at the last tick",
+            ),
+            (
+                "sigma_min",
+                "1",
+                "Smallest singular value of the collective Jacobian at the last tick",
+            ),
         ] {
             t.push(Variable::real(name, unit, what).output(&[]));
         }
@@ -440,8 +474,11 @@ impl ControllerDefinition {
                 j => format!("the torque of joint {}", j - 2),
             };
             t.push(
-                Variable::boolean(name, format!("Whether the last tick clipped {what} to its limit"))
-                    .output(&[]),
+                Variable::boolean(
+                    name,
+                    format!("Whether the last tick clipped {what} to its limit"),
+                )
+                .output(&[]),
             );
         }
         t.check(COMPONENT_UNITS)?;
@@ -519,9 +556,7 @@ impl ControllerDefinition {
             },
         )?;
         let n = (v.get(l.n_waypoints) as usize).clamp(1, MAX_WAYPOINTS);
-        let waypoints: Vec<[f64; 2]> = (0..n)
-            .map(|i| v.block(l.waypoint + 2 * i as u32))
-            .collect();
+        let waypoints: Vec<[f64; 2]> = (0..n).map(|i| v.block(l.waypoint + 2 * i as u32)).collect();
         let durations: Vec<f64> = (0..n - 1).map(|j| v.get(l.duration + j as u32)).collect();
         let trajectory = Trajectory::new(&waypoints, &durations)?;
         let loop_config = ControlLoopConfig {
@@ -673,7 +708,11 @@ impl Model for ControllerModel {
         for (i, &x) in c.tau().iter().enumerate() {
             v.set(l.tau + i as u32, x);
         }
-        for (first, xs) in [(l.q_ref, c.q_d()), (l.qd_ref, c.qd_d()), (l.qdd_ref, c.qdd_d())] {
+        for (first, xs) in [
+            (l.q_ref, c.q_d()),
+            (l.qd_ref, c.qd_d()),
+            (l.qdd_ref, c.qdd_d()),
+        ] {
             for (i, &x) in xs.iter().enumerate() {
                 v.set(first + i as u32, x);
             }
@@ -774,9 +813,11 @@ mod tests {
         let model = UrvmModel::default();
         let dynamics = DynamicsParams::for_model(&model);
         let law = ComputedTorque::new(&model, &dynamics, ComputedTorqueConfig::default()).unwrap();
-        let resolver =
-            Resolver::new(model.clone(), ResolverParams::paper(&model, Scheme::DexterousStrict))
-                .unwrap();
+        let resolver = Resolver::new(
+            model.clone(),
+            ResolverParams::paper(&model, Scheme::DexterousStrict),
+        )
+        .unwrap();
         let mut reference = ControlLoop::new(resolver, law, ControlLoopConfig::default()).unwrap();
         let fk = model.forward_kinematics(&model.paper_initial_state());
         let traj = Trajectory::paper([fk[0], fk[1]], 10.0).unwrap();
@@ -789,7 +830,9 @@ mod tests {
             let q: Vec<f64> = (0..6)
                 .map(|i| v.get(l.q + i) + 1e-4 * ((k * 7 + i as usize) as f64).sin())
                 .collect();
-            let qd: Vec<f64> = (0..6).map(|i| 0.01 * (k as f64 * 0.1 + i as f64).cos()).collect();
+            let qd: Vec<f64> = (0..6)
+                .map(|i| 0.01 * (k as f64 * 0.1 + i as f64).cos())
+                .collect();
             for i in 0..6 {
                 v.set(l.q + i as u32, q[i]);
                 v.set(l.qd + i as u32, qd[i]);
@@ -798,7 +841,9 @@ mod tests {
             // points.
             let (t, t1) = (k as f64 * h, (k + 1) as f64 * h);
             m.do_step(&v, t1).unwrap();
-            reference.tick(&q, &qd, &traj.sample(t), t1 - t, false).unwrap();
+            reference
+                .tick(&q, &qd, &traj.sample(t), t1 - t, false)
+                .unwrap();
             m.write_outputs(&mut out).unwrap();
             for i in 0..6 {
                 assert_eq!(out.get(l.tau + i as u32), reference.tau()[i]);

@@ -7,7 +7,11 @@
 //! | model (`modelIdentifier`) | module | what |
 //! |---|---|---|
 //! | `urvm` | [`whole_loop`] | the loop of Fig. 3: resolver, computed torque and URVM plant, in one FMU |
+//! | `urvm_controller` | [`controller`] | the vehicle's controller alone (resolver and Eq. 22, one tick per step), driving any plant |
 //! | `urvm_plant` | [`plant`] | the URVM dynamics of Eq. 21 alone, driven by `tau_*` inputs |
+//!
+//! [`bundle`] builds the three FMUs of one arm and the system structure files
+//! ([`system_structure`]) that wire the controller to the plant (`urvm fmu`).
 //!
 //! # Structure keys of the URVM models ([`ArmStructure`])
 //! - `links`: the arm's link lengths (m), comma separated, 1 to
@@ -27,6 +31,8 @@ use crate::fmi::variables::{unit, UnitDef};
 use crate::model::{UrvmModel, VEHICLE_DOF};
 use crate::resolver::Scheme;
 
+pub mod bundle;
+pub mod controller;
 pub mod dynamic_parameters;
 pub mod plant;
 pub mod system_structure;
@@ -40,10 +46,18 @@ pub const MAX_FMU_LINKS: usize = 16;
 pub fn definition(structure: &Structure) -> Result<Box<dyn ModelDefinition>, String> {
     match structure.model() {
         whole_loop::MODEL_IDENTIFIER => Ok(Box::new(whole_loop::WholeLoop::new(structure)?)),
+        controller::MODEL_IDENTIFIER => {
+            Ok(Box::new(controller::ControllerDefinition::new(structure)?))
+        }
         plant::MODEL_IDENTIFIER => Ok(Box::new(plant::PlantDefinition::new(structure)?)),
         other => Err(format!(
             "the structure names model `{other}`, this library serves: {}",
-            [whole_loop::MODEL_IDENTIFIER, plant::MODEL_IDENTIFIER].join(", ")
+            [
+                whole_loop::MODEL_IDENTIFIER,
+                controller::MODEL_IDENTIFIER,
+                plant::MODEL_IDENTIFIER
+            ]
+            .join(", ")
         )),
     }
 }
