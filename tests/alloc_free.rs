@@ -392,3 +392,42 @@ fn fmi2_host_loop_with_inputs_outputs_and_retuning_does_not_allocate() {
         assert_eq!(count, 0, "{setup:?}: {count} allocations in the host loop");
     }
 }
+
+#[path = "common/component_host.rs"]
+mod component_host;
+
+/// The controller and plant FMUs (`urvm_controller`, `urvm_plant`) stepped
+/// side by side by a host over the whole case study, for arms of 3 and 6
+/// links, also after an `fmi2Reset`: `fmi2GetReal` of the plant's state and
+/// the controller's command, `fmi2SetReal` of each into the other,
+/// `fmi2DoStep` of both, no heap allocation once initialized. (A 1-link arm
+/// is singular everywhere for the planar position task, `rho = 0`, where the
+/// resolver's gradient takes its documented SVD fallback, which allocates.)
+#[test]
+fn controller_and_plant_fmus_side_by_side_do_not_allocate() {
+    use urvm::fmi::structure::Structure;
+    if !fmu_host::supported() {
+        eprintln!("skipped: the FMU host's logger is not written for this platform");
+        return;
+    }
+    for links in ["1, 1, 1", "0.6, 0.6, 0.5, 0.5, 0.4, 0.4"] {
+        let def = |m: &str| {
+            urvm::fmus::definition(
+                &Structure::parse(&format!("model = {m}\nlinks = {links}")).unwrap(),
+            )
+            .unwrap()
+        };
+        let (c, p) = (def("urvm_controller"), def("urvm_plant"));
+        let mut lp = component_host::Loop::new(c.as_ref(), p.as_ref(), 12.0);
+        for round in 0..2 {
+            lp.step(1e-3);
+            let count = allocations(|| {
+                for _ in 1..11_900 {
+                    lp.step(1e-3);
+                }
+            });
+            assert_eq!(count, 0, "{links}, run {round}: {count} allocations");
+            lp.reset();
+        }
+    }
+}
