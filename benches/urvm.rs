@@ -22,6 +22,8 @@ use urvm::{Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 #[path = "../tests/common/fmu_host.rs"]
 mod fmu_host;
 use fmu_host::{Fmu, Setup};
+#[path = "../tests/common/component_host.rs"]
+mod component_host;
 
 /// States and references along the case study for `model` (every `stride` steps).
 fn case_study_states(model: &UrvmModel, stride: usize) -> Vec<(Vec<f64>, TaskSample)> {
@@ -293,7 +295,8 @@ fn fmi_timed_steps(fmu: &mut Fmu, iters: u64, mut step: impl FnMut(&mut Fmu)) ->
 /// with `fmi2SetBoolean` before the initialization). `do_step_1ms_with_io`
 /// adds what a host does at every step: `fmi2SetReal` of the pilot's goal
 /// `cmd.*` (the case study's trajectory, with `external_reference = true`)
-/// and `fmi2GetReal` of every Real output.
+/// and `fmi2GetReal` of every Real output. `controller_tick_1ms` and
+/// `loop_1ms` are the controller and plant FMUs (see [`fmi_components`]).
 fn fmi(c: &mut Criterion) {
     if !fmu_host::supported() {
         eprintln!("fmi: skipped (the FMU host's logger is not written for this platform)");
@@ -322,7 +325,78 @@ fn fmi(c: &mut Criterion) {
             })
         })
     });
+    fmi_components(&mut g);
     g.finish();
+}
+
+/// The controller FMU (`urvm_controller`, 3 links) through its exported C
+/// functions: `controller_tick_1ms` is one control tick as a co-simulation
+/// master calls it every 1 ms, `fmi2SetReal` of the measured state (the plant
+/// FMU's outputs of a recorded run of the composed loop, so that every tick
+/// sees the case study's state there) and `fmi2DoStep`; `loop_1ms` is one
+/// step of the composed loop (both FMUs, the exchange and both steps). Runs of
+/// 11.9 s, reset (untimed) in between.
+fn fmi_components(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>) {
+    use component_host::{Component, Loop};
+    use urvm::fmi::structure::Structure;
+    let def = |m: &str| {
+        urvm::fmus::definition(&Structure::parse(&format!("model = {m}")).unwrap()).unwrap()
+    };
+    let (c, p) = (def("urvm_controller"), def("urvm_plant"));
+    let mut lp = Loop::new(c.as_ref(), p.as_ref(), 12.0);
+    let mut measured = Vec::with_capacity(FMI_RUN_STEPS);
+    for _ in 0..FMI_RUN_STEPS {
+        lp.step(1e-3);
+        measured.push(lp.measured().to_vec());
+    }
+    let state_in = lp.state_inputs().to_vec();
+    let mut ctrl = Component::new(c.as_ref(), "bench", 12.0);
+    let mut k = 0usize;
+    g.bench_function("controller_tick_1ms", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut left = iters;
+            while left > 0 {
+                if k >= FMI_RUN_STEPS {
+                    ctrl.reset();
+                    k = 0;
+                }
+                let n = left.min((FMI_RUN_STEPS - k) as u64);
+                let t = Instant::now();
+                for _ in 0..n {
+                    ctrl.set_real(&state_in, &measured[k]);
+                    ctrl.do_step(1e-3);
+                    k += 1;
+                }
+                total += t.elapsed();
+                left -= n;
+            }
+            total
+        })
+    });
+    lp.reset();
+    let mut steps = 0usize;
+    g.bench_function("loop_1ms", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut left = iters;
+            while left > 0 {
+                if steps >= FMI_RUN_STEPS {
+                    lp.reset();
+                    steps = 0;
+                }
+                let n = left.min((FMI_RUN_STEPS - steps) as u64);
+                let t = Instant::now();
+                for _ in 0..n {
+                    lp.step(1e-3);
+                }
+                steps += n as usize;
+                total += t.elapsed();
+                left -= n;
+            }
+            total
+        })
+    });
 }
 
 criterion_group! {
