@@ -23,25 +23,11 @@
 use crate::dynamics::{DynamicsParams, LinkParams};
 use crate::fmi::variables::{unit, UnitDef, Values, Variable, VariableTable};
 
-/// Every unit of the controller and plant FMUs: those of the whole-loop FMU
-/// ([`super::UNITS`]) and the dynamic parameters' (drag coefficients,
-/// volumes, gravity) and the plant's energy and momentum.
-pub const COMPONENT_UNITS: &[UnitDef] = &[
-    unit("1", 0, 0, 0, 0),
-    unit("m", 0, 1, 0, 0),
-    unit("rad", 0, 0, 0, 1),
-    unit("s", 0, 0, 1, 0),
-    unit("m/s", 0, 1, -1, 0),
-    unit("rad/s", 0, 0, -1, 1),
-    unit("1/s", 0, 0, -1, 0),
-    unit("m2", 0, 2, 0, 0),
-    unit("m2/s", 0, 2, -1, 0),
-    unit("N", 1, 1, -2, 0),
-    unit("N.m", 1, 2, -2, 0),
-    unit("1/s2", 0, 0, -2, 0),
-    unit("kg", 1, 0, 0, 0),
-    unit("kg.m2", 1, 2, 0, 0),
-    unit("kg/m3", 1, -3, 0, 0),
+use super::UNITS;
+
+/// The units the dynamic parameters and the plant's energy and momentum add
+/// to those of the whole-loop FMU ([`super::UNITS`]).
+const EXTRA_UNITS: [UnitDef; 11] = [
     unit("m/s2", 0, 1, -2, 0),
     unit("rad/s2", 0, 0, -2, 1),
     unit("m3", 0, 3, 0, 0),
@@ -54,6 +40,25 @@ pub const COMPONENT_UNITS: &[UnitDef] = &[
     unit("J", 1, 2, -2, 0),
     unit("N.s", 1, 1, -1, 0),
 ];
+
+const N_UNITS: usize = UNITS.len() + EXTRA_UNITS.len();
+
+/// Every unit of the controller and plant FMUs: [`super::UNITS`] and
+/// `EXTRA_UNITS` (gravity, accelerations, volumes, drag coefficients, energy,
+/// momentum).
+pub const COMPONENT_UNITS: &[UnitDef] = &{
+    let mut out = [unit("", 0, 0, 0, 0); N_UNITS];
+    let mut i = 0;
+    while i < N_UNITS {
+        out[i] = if i < UNITS.len() {
+            UNITS[i]
+        } else {
+            EXTRA_UNITS[i - UNITS.len()]
+        };
+        i += 1;
+    }
+    out
+};
 
 /// Fields of one link, in table order: name, unit, description, accessor.
 type LinkField = (
@@ -378,6 +383,16 @@ impl DynamicsBlock {
 mod tests {
     use super::*;
     use crate::model::UrvmModel;
+
+    #[test]
+    fn the_component_units_are_the_whole_loops_and_the_extra_ones_once_each() {
+        assert_eq!(&COMPONENT_UNITS[..UNITS.len()], UNITS);
+        assert_eq!(&COMPONENT_UNITS[UNITS.len()..], &EXTRA_UNITS[..]);
+        let mut names: Vec<&str> = COMPONENT_UNITS.iter().map(|u| u.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), COMPONENT_UNITS.len());
+    }
 
     #[test]
     fn the_block_reads_back_every_field_it_was_built_from() {
