@@ -49,6 +49,7 @@ use crate::trajectory::{TaskSample, Trajectory};
 
 use super::dynamic_parameters::{DynamicsBlock, COMPONENT_UNITS};
 use super::plant::{push_geometry, read_geometry, tau_meaning, tau_names};
+use super::whole_loop::{Q_BOUND, V_BOUND};
 use super::{
     coordinate_names, coordinate_units, coordinate_what, scheme_choice, scheme_description,
     scheme_of, ArmStructure, SCHEME_CHOICES,
@@ -280,7 +281,8 @@ impl ControllerDefinition {
                         "m",
                         format!("End-effector waypoint {} {axis} (world frame){what}", i + 1),
                     )
-                    .param(p[a]),
+                    .param(p[a])
+                    .range(-Q_BOUND[0], Q_BOUND[0]),
                 );
             }
         }
@@ -345,7 +347,8 @@ impl ControllerDefinition {
                         coordinate_what(i)
                     ),
                 )
-                .input(q0[i]),
+                .input(q0[i])
+                .range(-Q_BOUND[usize::from(i >= 2)], Q_BOUND[usize::from(i >= 2)]),
             );
         }
         let qd = t.len() as u32;
@@ -359,17 +362,22 @@ impl ControllerDefinition {
                         coordinate_what(i)
                     ),
                 )
-                .input(0.0),
+                .input(0.0)
+                .range(-V_BOUND, V_BOUND),
             );
         }
         let cmd = t.len() as u32;
-        for (name, unit, start, what) in [
-            ("cmd.x", "m", wp[0][0], "Pilot's end-effector position command x (world frame); used when external_reference = true"),
-            ("cmd.y", "m", wp[0][1], "Pilot's end-effector position command y (world frame); used when external_reference = true"),
-            ("cmd.vx", "m/s", 0.0, "Pilot's end-effector velocity command x (world frame); used when external_reference = true"),
-            ("cmd.vy", "m/s", 0.0, "Pilot's end-effector velocity command y (world frame); used when external_reference = true"),
+        for (name, unit, start, bound, what) in [
+            ("cmd.x", "m", wp[0][0], Q_BOUND[0], "Pilot's end-effector position command x (world frame); used when external_reference = true"),
+            ("cmd.y", "m", wp[0][1], Q_BOUND[0], "Pilot's end-effector position command y (world frame); used when external_reference = true"),
+            ("cmd.vx", "m/s", 0.0, V_BOUND, "Pilot's end-effector velocity command x (world frame); used when external_reference = true"),
+            ("cmd.vy", "m/s", 0.0, V_BOUND, "Pilot's end-effector velocity command y (world frame); used when external_reference = true"),
         ] {
-            t.push(Variable::real(name, unit, what).input(start));
+            t.push(
+                Variable::real(name, unit, what)
+                    .input(start)
+                    .range(-bound, bound),
+            );
         }
         let tau = t.len() as u32;
         for (i, name) in tau_names(nl).into_iter().enumerate() {

@@ -37,6 +37,7 @@ use crate::fmi::variables::{Values, Variable, VariableTable};
 use crate::model::UrvmModel;
 
 use super::dynamic_parameters::{DynamicsBlock, COMPONENT_UNITS};
+use super::whole_loop::{F_BOUND, Q_BOUND, V_BOUND};
 use super::{coordinate_names, coordinate_units, coordinate_what, ArmStructure};
 
 /// `modelIdentifier` of the plant FMU.
@@ -47,7 +48,7 @@ pub const MODEL_IDENTIFIER: &str = "urvm_plant";
 pub const GRID_TOLERANCE: f64 = 1e-9;
 
 /// Most RK4 sub-steps one communication step may take.
-pub const MAX_SUBSTEPS: f64 = 1e8;
+pub const MAX_SUBSTEPS: f64 = 1e6;
 
 /// Names of the actuator commands of an `n`-link arm: `tau_x`, `tau_y`,
 /// `tau_yaw`, `tau[1..n]` (the controller's outputs, the plant's inputs).
@@ -173,7 +174,8 @@ impl PlantDefinition {
                     qu[i],
                     format!("Initial {}", coordinate_what(i)),
                 )
-                .param(q0s[i]),
+                .param(q0s[i])
+                .range(-Q_BOUND[usize::from(i >= 2)], Q_BOUND[usize::from(i >= 2)]),
             );
         }
         let qd0 = t.len() as u32;
@@ -184,7 +186,8 @@ impl PlantDefinition {
                     vu[i],
                     format!("Initial rate of the {}", coordinate_what(i)),
                 )
-                .param(0.0),
+                .param(0.0)
+                .range(-V_BOUND, V_BOUND),
             );
         }
         let dynamics = DynamicsBlock::push(&mut t, "plant", "The plant", &defaults, false);
@@ -197,7 +200,8 @@ impl PlantDefinition {
                     unit,
                     format!("{what} applied to the plant (the controller's command), held over the communication step"),
                 )
-                .input(0.0),
+                .input(0.0)
+                .range(-F_BOUND, F_BOUND),
             );
         }
         let current = t.len() as u32;
@@ -210,7 +214,8 @@ impl PlantDefinition {
                         "Water current, world {axis} (uniform; held over the communication step)"
                     ),
                 )
-                .input(0.0),
+                .input(0.0)
+                .range(-V_BOUND, V_BOUND),
             );
         }
         let wrench = t.len() as u32;
@@ -227,7 +232,11 @@ impl PlantDefinition {
             ),
             ("ext.Mz", "N.m", "External yaw moment on the vehicle"),
         ] {
-            t.push(Variable::real(name, unit, what).input(0.0));
+            t.push(
+                Variable::real(name, unit, what)
+                    .input(0.0)
+                    .range(-F_BOUND, F_BOUND),
+            );
         }
         let q = t.len() as u32;
         for i in 0..n {
