@@ -494,7 +494,7 @@ impl ControllerDefinition {
             model_name: MODEL_IDENTIFIER.into(),
             model_identifier: MODEL_IDENTIFIER.into(),
             description: format!(
-                "URVM controller ({nl}-link arm): dexterous task-priority redundancy resolution (CSME 2007, Eq. 19) and computed-torque control (Eq. 22), one tick per fmi2DoStep on the measured state; outputs tau_* (the urvm_plant FMU's inputs)"
+                "URVM controller ({nl}-link arm): dexterous task-priority redundancy resolution (CSME 2007, Eq. 19) and computed-torque control (Eq. 22). Sample time: one control tick per fmi2DoStep(t, h), at the sample time h, on the inputs as set before the step (the measured state vehicle.*, arm.*, the pilot command cmd.* or the built-in trajectory); the outputs (tau_*, the urvm_plant FMU's inputs, the reference, the diagnostics) are that tick's after the step and held until the next (zero before the first)"
             ),
             default_experiment: (0.0, 0.1, 1e-3),
             units: COMPONENT_UNITS,
