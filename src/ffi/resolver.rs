@@ -13,7 +13,9 @@ use super::kinematics::{copy_model, UrvmModel};
 use super::status::{call, FfiResult, UrvmStatus};
 use super::URVM_MAX_DOF;
 use crate::error::{check_finite, Error};
+use crate::reference::ReferenceGenerator;
 use crate::resolver::{Diagnostics, Resolver, ResolverParams, Scheme, StationReference};
+use crate::simulation::Integrator;
 use crate::trajectory::TaskSample;
 
 /// The redundancy-resolution schemes (the values of `UrvmResolverParams.scheme`;
@@ -350,16 +352,13 @@ impl UrvmDiagnostics {
 /// are independent).
 pub struct UrvmResolver {
     header: Header,
-    resolver: Resolver,
+    /// The resolver integrated from its own joint reference `q_d` (explicit
+    /// Euler): the state of `urvm_resolver_step`.
+    reference: ReferenceGenerator,
     /// The measurement of the current call (scratch).
     q: Vec<f64>,
-    /// The joint reference `q_d` (state).
-    q_ref: Vec<f64>,
-    /// `q_d(t_k+1)` of the current call, committed on success (scratch).
-    q_next: Vec<f64>,
     /// The joint-rate reference of the current call (scratch).
     qdot: Vec<f64>,
-    has_reference: bool,
 }
 
 impl Handle for UrvmResolver {
@@ -456,12 +455,9 @@ pub unsafe extern "C" fn urvm_resolver_create(
             let n = m.n_dof();
             Ok(UrvmResolver {
                 header,
-                resolver: Resolver::new(m, p)?,
+                reference: ReferenceGenerator::new(Resolver::new(m, p)?, Integrator::Euler),
                 q: vec![0.0; n],
-                q_ref: vec![0.0; n],
-                q_next: vec![0.0; n],
                 qdot: vec![0.0; n],
-                has_reference: false,
             })
         })
     })
@@ -491,8 +487,7 @@ pub unsafe extern "C" fn urvm_resolver_reset(resolver: *mut UrvmResolver) -> Urv
     // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_resolver_reset", resolver, "resolver", |r| {
-            r.resolver.reset();
-            r.has_reference = false;
+            r.reference.reset();
             Ok(())
         })
     }
@@ -595,29 +590,20 @@ pub unsafe extern "C" fn urvm_resolver_step(
             check_out(qdot, qdot_len, n, "qdot")?;
             check_out(q_ref_next, q_ref_next_len, n, "q_ref_next")?;
             let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
-            // Everything below is computed into scratch; the resolver's state
-            // (its memory, q_ref, has_reference) changes only at the commit.
-            let start = if reset || !r.has_reference {
-                &r.q
-            } else {
-                &r.q_ref
-            };
-            let saved = r.resolver.memory();
-            let d = r.resolver.step(start, &cmd, dt, &mut r.qdot)?;
-            for ((x, &s), &v) in r.q_next.iter_mut().zip(start).zip(&r.qdot) {
-                *x = s + dt * v;
-            }
-            let d = UrvmDiagnostics::from(&d);
-            let checked = check_finite_out("joint reference q_d(t_k+1)", &r.q_next)
+            // The generator steps into its own state and rolls it back on any
+            // failure, so a refused step changes nothing.
+            let g = &mut r.reference;
+            let info = g.prepare(&r.q, reset, 0.0, dt, |_| cmd)?;
+            let d = UrvmDiagnostics::from(&info.diagnostics);
+            let checked = check_finite_out("joint reference q_d(t_k+1)", g.state())
                 .and_then(|()| d.check_finite());
             if let Err(e) = checked {
-                r.resolver.set_memory(saved);
+                g.rollback();
                 return Err(e);
             }
-            r.q_ref.copy_from_slice(&r.q_next);
-            r.has_reference = true;
-            write_out(qdot, &r.qdot);
-            write_out(q_ref_next, &r.q_ref);
+            g.commit();
+            write_out(qdot, g.rate());
+            write_out(q_ref_next, g.state());
             diagnostics.write(d);
             Ok(())
         })
@@ -646,7 +632,7 @@ pub unsafe extern "C" fn urvm_resolver_begin_step(
         call_mut("urvm_resolver_begin_step", resolver, "resolver", |r| {
             read_into(&mut r.q, q, q_len, "q")?;
             check_dt("dt", dt)?;
-            r.resolver.begin_step(&r.q, dt)?;
+            r.reference.resolver_mut().begin_step(&r.q, dt)?;
             Ok(())
         })
     }
@@ -682,7 +668,11 @@ pub unsafe extern "C" fn urvm_resolver_rates(
             let cmd = read_command(position, position_len, velocity, velocity_len)?;
             check_out(qdot, qdot_len, n, "qdot")?;
             let diagnostics = VersionedOut::optional(diagnostics, "diagnostics")?;
-            let d = UrvmDiagnostics::from(&r.resolver.rates(&r.q, &cmd, &mut r.qdot)?);
+            let d = UrvmDiagnostics::from(&r.reference.resolver_mut().rates(
+                &r.q,
+                &cmd,
+                &mut r.qdot,
+            )?);
             d.check_finite()?;
             write_out(qdot, &r.qdot);
             diagnostics.write(d);
