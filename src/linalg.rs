@@ -24,7 +24,7 @@
 //! This is the variable damping rule of Nakamura & Hanafusa (1986) and Chiaverini
 //! (1997, "Singularity-robust task-priority redundancy resolution for real-time
 //! kinematic control of robot manipulators", IEEE T-RA 13(3), the paper's ref.
-//! [10]), applied per singular value as in Maciejewski & Klein's numerical
+//! \[10\]), applied per singular value as in Maciejewski & Klein's numerical
 //! filtering (1988): directions whose singular value is at least `eps` are
 //! inverted exactly, so far from a singularity the result is the exact
 //! pseudoinverse, and as `sigma -> 0` the gain `sigma/(sigma^2 + mu^2)` goes to
