@@ -215,7 +215,7 @@ fn dynamics(c: &mut Criterion) {
     g.bench_function("plant_rk4_step", |b| {
         b.iter(|| {
             k += 1;
-            if k % 1000 == 0 {
+            if k.is_multiple_of(1000) {
                 plant = Plant::new(d.clone(), &states[0].0, &qd).unwrap();
             }
             plant.rk4_step(1e-3, black_box(&tau), &dist).unwrap();

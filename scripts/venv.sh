@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Create (or reuse) the project's Python virtual environment .venv with the pinned
-# packages of requirements.txt: fmpy, fmu-manipulation-toolbox, numpy, matplotlib,
+# packages of requirements.txt: fmpy, libcosimpy, fmu-manipulation-toolbox, numpy, matplotlib,
 # pytest and cmake (the CMake of the C harness comes from PyPI, so a fresh
 # machine needs nothing but python3).
 set -euo pipefail

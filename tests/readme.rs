@@ -1,24 +1,42 @@
-//! README's C example is exactly `tests/c/readme_example.c`, the file that the C
-//! test suite compiles and runs, so the example cannot go stale.
+//! README's examples are exactly the files that the test suites run: the C
+//! example is `tests/c/readme_example.c` (compiled and run by the C suite), the
+//! fmpy example `tests/python/readme_example.py` (run by
+//! tests/python/test_readme_example.py, which also holds its printed output to
+//! the README's), so the examples cannot go stale.
 
-#[test]
-fn readme_c_example_equals_the_compiled_file() {
+/// The text of README.md between `<!-- LABEL: FILE -->` + a fence opening with
+/// `lang`, and the closing fence + `<!-- /LABEL -->`, and the file itself.
+fn example(label: &str, lang: &str, file: &str) -> (String, String) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let readme = std::fs::read_to_string(root.join("README.md")).expect("README.md");
-    let file = std::fs::read_to_string(root.join("tests/c/readme_example.c")).expect("example");
-    let begin = "<!-- c-example: tests/c/readme_example.c -->\n```c\n";
-    let end = "```\n<!-- /c-example -->";
+    let text = std::fs::read_to_string(root.join(file)).expect("example");
+    let begin = format!("<!-- {label}: {file} -->\n```{lang}\n");
+    let end = format!("```\n<!-- /{label} -->");
     let start = readme
-        .find(begin)
-        .expect("README has the c-example begin marker")
+        .find(&begin)
+        .unwrap_or_else(|| panic!("README has no {begin:?} marker"))
         + begin.len();
     let stop = start
         + readme[start..]
-            .find(end)
-            .expect("README has the end marker");
+            .find(&end)
+            .unwrap_or_else(|| panic!("README has no {end:?} marker"));
+    (readme[start..stop].to_string(), text)
+}
+
+#[test]
+fn readme_c_example_equals_the_compiled_file() {
+    let (readme, file) = example("c-example", "c", "tests/c/readme_example.c");
     assert_eq!(
-        &readme[start..stop],
-        file,
+        readme, file,
         "README's C example differs from tests/c/readme_example.c: copy the file between the markers"
+    );
+}
+
+#[test]
+fn readme_fmpy_example_equals_the_tested_file() {
+    let (readme, file) = example("python-example", "python", "tests/python/readme_example.py");
+    assert_eq!(
+        readme, file,
+        "README's fmpy example differs from tests/python/readme_example.py: copy the file between the markers"
     );
 }

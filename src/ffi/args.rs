@@ -17,7 +17,7 @@ fn check_ptr<T>(ptr: *const T, what: &'static str) -> FfiResult<()> {
     if ptr.is_null() {
         return Err(FfiError::Null(what));
     }
-    if (ptr as usize) % std::mem::align_of::<T>() != 0 {
+    if !(ptr as usize).is_multiple_of(std::mem::align_of::<T>()) {
         return Err(Error::invalid(what, "pointer is not aligned for its element type").into());
     }
     Ok(())

@@ -1,0 +1,13 @@
+# The case study through the FMU in fmpy; the final values of a few outputs, by name.
+import fmpy
+
+outputs = ["ee.x", "ee.y", "rho", "vehicle.x", "tau_x"]
+result = fmpy.simulate_fmu(
+    "fmu/urvm.fmu",
+    start_values={"scheme": 5},  # an Enumeration is set by its integer: 5 = dexterous-strict
+    output=outputs,
+)
+final = result[-1]
+print(f"at t = {final['time']:g} s:")
+for name in outputs:
+    print(f"{name:>9} = {final[name]:.6g}")
