@@ -69,6 +69,7 @@ class Libcosim:
                 raise ValueError("give the communication step or an OspSystemStructure.xml")
             self.execution = CosimExecution.from_step_size(round(step * NS))
         self._local = []  # keep the local slaves alive as long as the execution
+        self._first_step_done = None  # called once after the first step
         self.slaves: dict[str, Slave] = {}
         for info in self.execution.slave_infos():
             self._register(info.name.decode(), info.index)
@@ -152,9 +153,13 @@ class Libcosim:
         rows = {s: [] for s in outputs}
         times = []
         stop_ns = round(stop * NS)
+        first = True
         while True:
             if not self.execution.step():
                 raise RuntimeError(f"libcosim step failed: {self.execution.status()}")
+            if first and self._first_step_done is not None:
+                self._first_step_done()
+            first = False
             now = self.execution.status().current_time
             times.append(now / NS)
             for slave, (index, reals, bools) in plan.items():
@@ -177,3 +182,134 @@ class Libcosim:
 
 def final_values(result: np.ndarray) -> dict[str, float]:
     return {n: float(result[n][-1]) for n in result.dtype.names}
+
+
+OSP_NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+
+
+def osp_at_step(osp: pathlib.Path, h: float, out_dir: pathlib.Path, stop: float | None = None) -> pathlib.Path:
+    """A copy of the OspSystemStructure.xml `osp` in `out_dir` with the base step
+    and every simulator's step set to `h` (and the end time to `stop`), its FMU
+    sources made absolute file URIs so that the copy loads from anywhere."""
+    import xml.etree.ElementTree as ET
+
+    ET.register_namespace("", OSP_NS)
+    tree = ET.parse(osp)
+    root = tree.getroot()
+    q = lambda tag: f"{{{OSP_NS}}}{tag}"  # noqa: E731
+    root.find(q("BaseStepSize")).text = repr(h)
+    if stop is not None and root.find(q("EndTime")) is not None:
+        root.find(q("EndTime")).text = repr(stop)
+    for sim in root.iter(q("Simulator")):
+        if sim.get("stepSize") is not None:
+            sim.set("stepSize", repr(h))
+        src = pathlib.Path(sim.get("source"))
+        if not src.is_absolute():
+            src = (osp.parent / src).resolve()
+        sim.set("source", src.as_uri())
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "OspSystemStructure.xml"
+    tree.write(path, xml_declaration=True, encoding="UTF-8")
+    return path
+
+
+def osp_connections(osp: pathlib.Path) -> list[tuple[str, str, str, str]]:
+    """The `VariableConnection`s of an OspSystemStructure.xml as
+    (simulator, variable, simulator, variable), in file order."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(osp).getroot()
+    out = []
+    for c in root.iter(f"{{{OSP_NS}}}VariableConnection"):
+        a, b = c.findall(f"{{{OSP_NS}}}Variable")
+        out.append((a.get("simulator"), a.get("name"), b.get("simulator"), b.get("name")))
+    return out
+
+
+def run_osp(
+    osp: pathlib.Path,
+    h: float,
+    stop: float,
+    outputs: dict[str, list[str]],
+    work: pathlib.Path,
+    zero_start: bool = False,
+    initial: dict[str, dict] | None = None,
+) -> dict[str, np.ndarray]:
+    """The system of the OspSystemStructure.xml `osp` (its initial values, its
+    connections) in libcosim at communication step `h` until `stop`.
+
+    `zero_start`: every connected input is forced to 0 over the first step
+    (libcosim's override manipulator, released after it), which is what fmpy's
+    SSP master does (it starts every connector at 0 and never transfers the
+    outputs after initialization), so that the two masters can be compared
+    exactly. `initial`: {simulator: {variable: value}} over the file's initial
+    values."""
+    cosim = Libcosim(osp=osp_at_step(osp, h, work, stop))
+    for sim, values in (initial or {}).items():
+        for name, value in values.items():
+            cosim.initial(sim, name, value)
+    manipulator = None
+    inputs = []
+    if zero_start:
+        from libcosimpy.CosimEnums import CosimVariableType
+        from libcosimpy.CosimManipulator import CosimManipulator
+
+        manipulator = CosimManipulator.create_override()
+        cosim.execution.add_manipulator(manipulator)
+        for a, va, b, vb in osp_connections(osp):
+            for sim, var in ((a, va), (b, vb)):
+                if cosim.slaves[sim].causality[var] == "INPUT":
+                    inputs.append(cosim.variable(sim, var))
+        for index, ref, kind in inputs:
+            assert kind == "REAL", kind
+            manipulator.slave_real_values(index, [ref], [0.0])
+        cosim._first_step_done = lambda: [
+            manipulator.reset_variables(index, CosimVariableType.REAL, [ref]) for index, ref, _ in inputs
+        ]
+    return cosim.run(stop, outputs)
+
+
+def plant_outputs(n_links: int) -> list[str]:
+    """The plant FMU's state outputs (the controller FMU's inputs) and its
+    end-effector, for an `n_links` arm."""
+    arm = [f"arm.q[{i}]" for i in range(1, n_links + 1)]
+    rates = [f"arm.dq[{i}]" for i in range(1, n_links + 1)]
+    return ["vehicle.x", "vehicle.y", "vehicle.yaw", *arm, "vehicle.dx", "vehicle.dy", "vehicle.dyaw", *rates, "ee.x", "ee.y"]
+
+
+def tau_outputs(n_links: int) -> list[str]:
+    return ["tau_x", "tau_y", "tau_yaw", *[f"tau[{i}]" for i in range(1, n_links + 1)]]
+
+
+def monolithic_columns(n_links: int) -> dict[str, str]:
+    """Plant FMU output -> column of `urvm simulate --dynamics --out` (the
+    plant's state is the `*_act` columns)."""
+    cols = {"vehicle.x": "xv_act", "vehicle.y": "yv_act", "vehicle.yaw": "qv_act"}
+    cols.update({f"arm.q[{i}]": f"q{i}_act" for i in range(1, n_links + 1)})
+    cols.update({"vehicle.dx": "dxv_act", "vehicle.dy": "dyv_act", "vehicle.dyaw": "dqv_act"})
+    cols.update({f"arm.dq[{i}]": f"dq{i}_act" for i in range(1, n_links + 1)})
+    cols.update({"ee.x": "xe_act", "ee.y": "ye_act"})
+    return cols
+
+
+def monolithic(urvm: pathlib.Path, h: float, out: pathlib.Path, scheme: str | None = None, delay: int = 1) -> np.ndarray:
+    """`urvm simulate --dynamics --sampled h --delay 1`: the monolithic loop with
+    the composed loop's semantics (one controller tick per h on the plant state
+    sampled there, its command applied over the next h, tau = 0 over the first;
+    the plant integrated by RK4 at dt sub-steps)."""
+    import subprocess
+
+    cmd = [str(urvm), "simulate", "--dynamics", "--sampled", repr(h), "--delay", str(delay), "--out", str(out), "--quiet"]
+    if scheme is not None:
+        cmd += ["--scheme", scheme]
+    subprocess.run(cmd, check=True)
+    return np.genfromtxt(out, delimiter=",", names=True)
+
+
+def on_common_times(a: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of `a` and `b` (structured arrays with a `time` column) at the
+    times that both have."""
+    ia = np.round(a["time"] / tol).astype(np.int64)
+    ib = np.round(b["time"] / tol).astype(np.int64)
+    common, xa, xb = np.intersect1d(ia, ib, return_indices=True)
+    return a[xa], b[xb]

@@ -1,11 +1,18 @@
 #!/usr/bin/env bash
-# The main job: the paper's Sec. 4 case study run through the FMI 2.0 FMU in fmpy.
+# The main job: the paper's Sec. 4 case study run through the FMI 2.0 FMUs.
 # On a fresh machine (cargo and python3 only): the pinned Python tools into .venv,
-# the release build, the FMU (fmu/urvm.fmu), then scripts/case_study.py, which
-# simulates robust-task-priority, dexterous and dexterous-strict through the FMU,
-# writes out/<scheme>.csv and the figures out/fig4_<scheme>.png (state histories),
-# out/fig5_manoeuvres.png (stick figures), out/fig6_rho.png (mobility index), and
-# prints the summary table (with the agreement against the Rust CLI).
+# the release build, the FMUs (`urvm fmu`: fmu/urvm.fmu, fmu/urvm_controller.fmu,
+# fmu/urvm_plant.fmu, fmu/urvm_loop.ssp, fmu/urvm_loop_osp/), then
+# 1. scripts/case_study.py, which simulates robust-task-priority, dexterous and
+#    dexterous-strict through the whole-loop FMU in fmpy, writes out/<scheme>.csv
+#    and the figures out/fig4_<scheme>.png (state histories),
+#    out/fig5_manoeuvres.png (stick figures), out/fig6_rho.png (mobility index),
+#    out/fig7_actuators.png, and prints the summary table (with the agreement
+#    against the Rust CLI);
+# 2. scripts/cosim.py, which composes the controller FMU and the plant FMU in
+#    libcosim at 1 ms and 10 ms communication steps, compares them with the
+#    monolithic loop of the same semantics, writes out/cosim_<H>ms.csv and
+#    out/fig8_cosim.png, and prints the agreement table.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
@@ -13,3 +20,4 @@ bash scripts/venv.sh
 cargo build --release --locked
 ./target/release/urvm fmu
 .venv/bin/python scripts/case_study.py --fmu fmu/urvm.fmu --out out
+.venv/bin/python scripts/cosim.py --fmu-dir fmu --out out
