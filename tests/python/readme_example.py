@@ -4,7 +4,7 @@ import fmpy
 outputs = ["ee.x", "ee.y", "rho", "vehicle.x", "tau_x"]
 result = fmpy.simulate_fmu(
     "fmu/urvm.fmu",
-    start_values={"scheme": 5},  # an Enumeration is set by its integer: 5 = dexterous-strict
+    start_values={"scheme": "dexterous-strict"},  # a String parameter: the scheme's name
     output=outputs,
 )
 final = result[-1]

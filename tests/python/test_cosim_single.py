@@ -1,8 +1,8 @@
 """libcosim, the Open Simulation Platform's co-simulation engine (through
 libcosimpy), runs fmu/urvm.fmu as fmpy does: for one FMU both masters make the
 same fmi2DoStep calls, so every output agrees bit for bit. Parameters given to
-libcosim as initial values reach the FMU; what libcosim cannot reach (an
-Enumeration) is reported."""
+libcosim as initial values reach the FMU, the scheme among them: libcosim
+ignores FMI 2.0 Enumerations, so `scheme` is a String parameter."""
 
 import sys
 
@@ -53,3 +53,15 @@ def test_initial_values_set_in_libcosim_reach_the_fmu(fmu_path, md):
     # ... and they matter: the default run differs.
     default = simulate_fmu(str(fmu_path), output=["rho"], output_interval=H)
     assert np.max(np.abs(default["rho"][1:] - lc["rho"])) > 1e-3
+
+
+def test_the_scheme_is_set_in_libcosim(fmu_path, md):
+    rho = {}
+    for scheme in ("robust-task-priority", "dexterous-strict"):
+        outputs, lc, fm = both(fmu_path, md, {"scheme": scheme})
+        for name in outputs:
+            assert np.array_equal(lc[name], fm[name][1:]), f"{scheme}: {name}"
+        rho[scheme] = lc["rho"]
+    # Eq. 16 stretches the arm out (rho -> 0.007); dexterous-strict keeps rho > 1.1.
+    assert rho["robust-task-priority"].min() < 0.05
+    assert rho["dexterous-strict"].min() > 1.1
