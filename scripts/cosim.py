@@ -9,7 +9,8 @@ continuous loop of Fig. 3 (`urvm simulate --dynamics`: the controller at every
 RK4 stage). Writes
 
     out/cosim_<H>ms.csv   the composed run (plant state, end-effector, commands)
-    out/fig8_cosim.png    end-effector error and the composed-vs-monolithic difference
+    out/fig8_cosim.png    end-effector error (libcosim, fmpy's SSP master, the continuous
+                          loop) and the composed-vs-monolithic difference
 
 and prints the agreement table.
 
@@ -32,6 +33,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from cosim_masters import (  # noqa: E402
+    fmpy_ssp,
     monolithic,
     monolithic_columns,
     on_common_times,
@@ -98,12 +100,26 @@ def main(argv=None) -> int:
             mono_ee = np.hypot(b_["xe_act"] - b_["xe_ref"], b_["ye_act"] - b_["ye_ref"])
             curves[h] = (a_["time"], diff, ee)
             rows.append((h, float(diff.max()), float(ee.max()), float(ee[-1]), float(mono_ee.max()), wall))
+        # fmpy's SSP master on fmu/urvm_loop.ssp: the same stepping, but every
+        # connector starts at 0, so the controller's first tick sees the arm
+        # stretched out at the origin.
+        ssp = {}
+        for h in STEPS:
+            res = fmpy_ssp(pathlib.Path(a.fmu_dir) / "urvm_loop.ssp", h, STOP)
+            res = res[res["time"] <= STOP + 1e-9]
+            named = np.zeros(len(res), dtype=[("time", float), ("ee.x", float), ("ee.y", float)])
+            named["time"], named["ee.x"], named["ee.y"] = res["time"], res["plant.ee.x"], res["plant.ee.y"]
+            a_, b_ = on_common_times(named, continuous)
+            ssp[h] = (a_["time"], np.hypot(a_["ee.x"] - b_["xe_ref"], a_["ee.y"] - b_["ye_ref"]))
     c_ee = np.hypot(continuous["xe_act"] - continuous["xe_ref"], continuous["ye_act"] - continuous["ye_ref"])
 
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
     for h, (t, diff, ee) in curves.items():
         ax[0].semilogy(t, np.maximum(ee, 1e-16), color=COLOR[h], label=f"libcosim, H = {h * 1e3:g} ms")
         ax[1].semilogy(t, np.maximum(diff, 1e-18), color=COLOR[h], label=f"H = {h * 1e3:g} ms")
+    for h, (t, ee) in ssp.items():
+        ax[0].semilogy(t, np.maximum(ee, 1e-16), color=COLOR[h], ls=":",
+                       label=f"fmpy SSP (connectors start at 0), H = {h * 1e3:g} ms")
     ax[0].semilogy(continuous["time"], np.maximum(c_ee, 1e-16), color="k", lw=0.8,
                    label="continuous loop (controller at every RK4 stage)")
     ax[0].set_title("end-effector error |p_e - p_e,d| of the composed loop")
@@ -113,7 +129,7 @@ def main(argv=None) -> int:
     for x in ax:
         x.set_xlabel("time (s)")
         x.grid(alpha=0.3, which="both")
-        x.legend(loc="best", fontsize=9)
+        x.legend(loc="lower left" if x is ax[0] else "best", fontsize=8)
     fig.suptitle("urvm_controller.fmu + urvm_plant.fmu in libcosim (dexterous-strict, case study)")
     fig.tight_layout()
     fig.savefig(out / "fig8_cosim.png", dpi=110)
@@ -125,6 +141,9 @@ def main(argv=None) -> int:
     print("|---|---|---|---|---|---|")
     for h, d, e, ef, me, w in rows:
         print(f"| {h * 1e3:g} ms | {d:.1e} | {e:.2e} | {ef:.1e} | {me:.2e} | {w:.2f} |")
+    for h, (t, ee) in ssp.items():
+        print(f"fmpy SSP master, H = {h * 1e3:g} ms (every connector starts at 0): "
+              f"max end-effector error {ee.max():.2e} m, final {ee[-1]:.1e} m")
     print(f"continuous loop (controller at every RK4 stage): max end-effector error {c_ee.max():.1e} m")
     print(f"wrote {out / 'fig8_cosim.png'}, " + ", ".join(str(out / f'cosim_{round(h * 1e3)}ms.csv') for h in STEPS))
     return 0

@@ -313,3 +313,31 @@ def on_common_times(a: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> tuple[np
     ib = np.round(b["time"] / tol).astype(np.int64)
     common, xa, xb = np.intersect1d(ia, ib, return_indices=True)
     return a[xa], b[xb]
+
+
+def fmpy_ssp(ssp: pathlib.Path, h: float, stop: float) -> np.ndarray:
+    """The SSP `ssp` in fmpy's SSP master (fmpy.ssp.simulation.simulate_ssp) at
+    communication step `h`, with the SSD's own parameter set.
+
+    fmpy 0.3's master, read for this: every connector starts at 0.0 and the
+    outputs after initialization are never transferred (the first step's
+    inputs are all 0); then, per step, each component gets its inputs, is
+    stepped, and its outputs are read, and the connections are applied after
+    all components stepped (Jacobi, as libcosim). Its time accumulates
+    (`t += h`, so at 1 ms it takes one step past 12 s), and each row holds
+    the outputs after the step under the step's START time: the returned
+    `time` column is shifted by `h` to the time the values belong to. It
+    sets Real, Integer and Boolean variables only (a String raises
+    "Unsupported type"): String parameters stay at their start values, and
+    simulate_ssp applies only the parameter set it is given."""
+    from types import SimpleNamespace
+
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    ssd = read_ssd(str(ssp))
+    sets = [v for b in ssd.system.parameterBindings for v in b.parameterValues]
+    parameters = SimpleNamespace(parameters=[p for s in sets for p in s.parameters if p.type != "String"])
+    res = simulate_ssp(str(ssp), stop_time=stop, step_size=h, parameter_set=parameters).copy()
+    res["time"] = res["time"] + h
+    return res

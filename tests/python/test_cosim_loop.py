@@ -23,8 +23,6 @@ this project wrote, against the monolithic loop with the same semantics.
 from __future__ import annotations
 
 import sys
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
@@ -32,6 +30,7 @@ from fmu_host import ROOT
 
 sys.path.insert(0, str(ROOT / "scripts"))
 from cosim_masters import (  # noqa: E402
+    fmpy_ssp,
     monolithic,
     monolithic_columns,
     on_common_times,
@@ -104,8 +103,9 @@ def test_libcosim_at_10_ms_is_stable_and_tracks(structure, tmp_path):
     for name in PLANT:
         assert np.all(np.isfinite(run["plant"][name])), name
     # Stable: the error stays bounded and dies out in the 2 s hold.
-    assert err.max() < 0.05, err.max()
-    assert err[-1] < 1e-3, err[-1]
+    # (2.8e-4 m at most with dexterous-strict; the 1 ms loop: 3e-5 m.)
+    assert err.max() < 1e-3, err.max()
+    assert err[-1] < 1e-6, err[-1]
 
 
 def test_the_scheme_is_set_in_libcosim(structure, tmp_path):
@@ -124,25 +124,16 @@ def test_the_scheme_is_set_in_libcosim(structure, tmp_path):
     assert np.min(a["controller"]["rho"]) < 0.05 < 1.0 < np.min(b["controller"]["rho"][1:])
 
 
-def fmpy_ssp(h):
-    from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssd
-
-    ssd = read_ssd(str(SSP))
-    sets = [v for b in ssd.system.parameterBindings for v in b.parameterValues]
-    parameters = SimpleNamespace(parameters=[p for s in sets for p in s.parameters])
-    return simulate_ssp(str(SSP), stop_time=STOP, step_size=h, parameter_set=parameters)
-
-
 @pytest.mark.parametrize("h", [1e-3, 1e-2])
 def test_fmpy_ssp_master_equals_libcosim_with_its_zero_start(structure, tmp_path, h):
-    res = fmpy_ssp(h)
-    # fmpy records each step's outputs under the step's START time.
-    res = res.copy()
-    res["time"] = res["time"] + h
+    # (fmpy_ssp shifts fmpy's time column to the end of each step; fmpy's
+    # accumulated time takes one step past 12 s at 1 ms.)
+    res = fmpy_ssp(SSP, h, STOP)
     lc = composed(structure, tmp_path, h, zero_start=True)
     plain = composed(structure, tmp_path, h)
-    n = min(len(res), len(lc["plant"]))
+    n = len(lc["plant"])
+    assert len(res) in (n, n + 1), (len(res), n)
+    np.testing.assert_allclose(res["time"][:n], lc["plant"]["time"], rtol=0, atol=1e-9)
     worst = max(float(np.max(np.abs(res[f"plant.{v}"][:n] - lc["plant"][v][:n]))) for v in PLANT)
     moved = max(float(np.max(np.abs(plain["plant"][v][:n] - lc["plant"][v][:n]))) for v in PLANT)
     print(f"\nh = {h:g} s: fmpy SSP vs libcosim with the zero start {worst:.3g}; the zero start moves the run by {moved:.3g}")

@@ -97,8 +97,8 @@ def test_controller_fmu_drives_a_python_plant_and_the_loop_converges(fmus, tmp_p
     err = np.hypot(res["ee.x"][ok] - mono["xe_ref"][idx[ok]], res["ee.y"][ok] - mono["ye_ref"][idx[ok]])
     print(f"\nPython plant, 10 ms: end-effector error max {err.max():.3g} m, final {err[-1]:.3g} m")
     assert np.all(np.isfinite(err))
-    assert err.max() < 0.05
-    assert err[-1] < 1e-3
+    assert err.max() < 1e-3
+    assert err[-1] < 1e-6
     # At rest at the end of the 2 s hold.
     assert np.max(np.abs([res[n][-1] for n in STATE[3 + N_LINKS:]])) < 1e-2
 
