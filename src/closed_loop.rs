@@ -565,7 +565,7 @@ impl ClosedLoop {
         let t = self.time();
         let reference = self.trajectory.sample(t);
         let mut peak = 0.0;
-        if self.step_index % self.substeps == 0 {
+        if self.step_index.is_multiple_of(self.substeps) {
             let tick =
                 self.control
                     .tick(self.plant.q(), self.plant.qd(), &reference, s.period, false)?;
