@@ -279,8 +279,8 @@ typedef struct UrvmClosedLoop UrvmClosedLoop;
 /**
  * The vehicle-side control loop of Fig. 3 on measurements: the resolver
  * ("RR") and the computed-torque controller ("MC") in one step, at the
- * vehicle's own rate ([`crate::control_loop::ControlLoop`] with its default,
- * deployable settings). One thread at a time.
+ * vehicle's own rate: the Rust `ControlLoop` with its default (deployable)
+ * settings. One thread at a time.
  */
 typedef struct UrvmControlLoop UrvmControlLoop;
 
