@@ -129,13 +129,13 @@ impl ComputedTorque {
             if !(c.is_finite() && c > 0.0) {
                 return Err(Error::invalid(
                     "K_c",
-                    format!("gains must be finite and > 0, got {c}"),
+                    format!("gains must be finite and > 0, got {}", crate::error::Num(c)),
                 ));
             }
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::invalid(
                     "K_v",
-                    format!("gains must be finite and > 0, got {v}"),
+                    format!("gains must be finite and > 0, got {}", crate::error::Num(v)),
                 ));
             }
         }
@@ -228,6 +228,12 @@ impl ComputedTorque {
         for i in 0..n {
             self.accel[i] =
                 qdd_d[i] + self.kv[i] * (qd_d[i] - qd[i]) + self.kc[i] * (q_d[i] - q[i]);
+        }
+        if !self.accel.iter().all(|a| a.is_finite()) {
+            // Finite inputs whose tracking errors overflow: a computed value.
+            return Err(Error::Numerical {
+                what: "the commanded acceleration is not finite".into(),
+            });
         }
         self.estimate.inverse_dynamics_with(
             pose,

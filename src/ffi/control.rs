@@ -3,8 +3,8 @@
 //! the plant's actuator limits. Its step does not allocate.
 
 use super::args::{
-    check_dt, check_out, read_into, read_versioned, write_out, write_params_default, Versioned,
-    VersionedOut,
+    check_dt, check_finite_out, check_out, read_into, read_versioned, struct_fields, write_out,
+    write_params_default, Versioned, VersionedOut,
 };
 use super::dynamics::{read_disturbances, UrvmDisturbances, UrvmDynamicsParams};
 use super::handles::{call_mut, create, release, Handle, Header};
@@ -46,6 +46,19 @@ pub struct UrvmControllerParams {
     pub wrench_estimate: [f64; 3],
 }
 
+struct_fields!(UrvmControllerParams {
+    struct_size,
+    n_dof,
+    saturate,
+    kc,
+    kv,
+    model_scale_mass,
+    model_scale_added_mass,
+    model_scale_drag,
+    current_estimate,
+    wrench_estimate
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmControllerParams {
     const NAME: &'static str = "UrvmControllerParams";
@@ -82,6 +95,8 @@ impl UrvmControllerParams {
         what: &'static str,
         n: usize,
     ) -> FfiResult<ComputedTorqueConfig> {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_versioned(ptr, what, Self::defaults(n))? }.to_config(n)
     }
 
@@ -143,6 +158,14 @@ pub struct UrvmControlReport {
     pub commanded_acceleration: [f64; URVM_MAX_DOF],
 }
 
+struct_fields!(UrvmControlReport {
+    struct_size,
+    n_saturated,
+    saturated,
+    demand,
+    commanded_acceleration
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmControlReport {
     const NAME: &'static str = "UrvmControlReport";
@@ -199,6 +222,8 @@ pub unsafe extern "C" fn urvm_controller_params_default(
     params: *mut UrvmControllerParams,
     n_links: usize,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_controller_params_default", || unsafe {
         write_params_default(params, n_links, |n_links| {
             Ok(UrvmControllerParams::defaults(n_links + 3))
@@ -219,6 +244,8 @@ pub unsafe extern "C" fn urvm_controller_create(
     params: *const UrvmControllerParams,
     controller_out: *mut *mut UrvmController,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_controller_create", || unsafe {
         create(controller_out, "controller_out", |header| {
             let m = copy_model(model)?;
@@ -245,6 +272,8 @@ pub unsafe extern "C" fn urvm_controller_create(
 /// `controller` NULL or a pointer from `urvm_controller_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_controller_free(controller: *mut UrvmController) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_controller_free", || unsafe { release(controller) })
 }
 
@@ -258,6 +287,9 @@ pub unsafe extern "C" fn urvm_controller_set_disturbance_estimate(
     controller: *mut UrvmController,
     disturbances: *const UrvmDisturbances,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(
             "urvm_controller_set_disturbance_estimate",
@@ -300,6 +332,9 @@ pub unsafe extern "C" fn urvm_controller_step(
     tau_len: usize,
     report: *mut UrvmControlReport,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_controller_step", controller, "controller", |c| {
             let n = c.q.len();
@@ -313,8 +348,12 @@ pub unsafe extern "C" fn urvm_controller_step(
             let sat = c
                 .ctrl
                 .step(&c.q, &c.qd, &c.q_ref, &c.qd_ref, &c.qdd_ref, &mut c.tau)?;
+            let rep = UrvmControlReport::of(sat, &c.ctrl);
+            check_finite_out("tau", &c.tau)?;
+            check_finite_out("report.demand", &rep.demand)?;
+            check_finite_out("report.commanded_acceleration", &rep.commanded_acceleration)?;
             write_out(tau, &c.tau);
-            report.write(UrvmControlReport::of(sat, &c.ctrl));
+            report.write(rep);
             Ok(())
         })
     }
@@ -354,6 +393,8 @@ pub unsafe extern "C" fn urvm_control_loop_create(
     controller_params: *const UrvmControllerParams,
     control_loop_out: *mut *mut UrvmControlLoop,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_control_loop_create", || unsafe {
         create(control_loop_out, "control_loop_out", |header| {
             let m = copy_model(model)?;
@@ -379,6 +420,8 @@ pub unsafe extern "C" fn urvm_control_loop_create(
 /// `control_loop` NULL or a pointer from `urvm_control_loop_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_control_loop_free(control_loop: *mut UrvmControlLoop) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_control_loop_free", || unsafe {
         release(control_loop)
     })
@@ -391,6 +434,9 @@ pub unsafe extern "C" fn urvm_control_loop_free(control_loop: *mut UrvmControlLo
 /// `control_loop` NULL or a control-loop handle.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_control_loop_reset(control_loop: *mut UrvmControlLoop) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(
             "urvm_control_loop_reset",
@@ -451,6 +497,9 @@ pub unsafe extern "C" fn urvm_control_loop_step(
     diagnostics: *mut UrvmDiagnostics,
     report: *mut UrvmControlReport,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(
             "urvm_control_loop_step",

@@ -11,7 +11,8 @@
 use nalgebra::DMatrix;
 
 use super::args::{
-    check_out, read_array, read_into, read_versioned, write_out, Versioned, VersionedOut,
+    check_finite_out, check_out, read_array, read_into, read_versioned, struct_fields, write_out,
+    Versioned, VersionedOut,
 };
 use super::handles::{call_mut, create, release, Handle, Header};
 use super::kinematics::{copy_model, UrvmModel};
@@ -44,6 +45,16 @@ pub struct UrvmVehicleParams {
     pub center_of_buoyancy: [f64; 2],
 }
 
+struct_fields!(UrvmVehicleParams {
+    mass,
+    yaw_inertia,
+    added_mass,
+    linear_drag,
+    quadratic_drag,
+    displaced_volume,
+    center_of_buoyancy
+});
+
 /// Parameters of one arm link (a cylinder; LINK frame at the joint, x along
 /// the link).
 #[repr(C)]
@@ -72,6 +83,20 @@ pub struct UrvmLinkParams {
     /// Centre of buoyancy along the link from the joint (m).
     pub center_of_buoyancy: f64,
 }
+
+struct_fields!(UrvmLinkParams {
+    mass,
+    center_of_mass,
+    inertia,
+    diameter,
+    added_mass_coefficient,
+    axial_added_mass,
+    drag_coefficient,
+    linear_drag,
+    skin_friction_coefficient,
+    displaced_volume,
+    center_of_buoyancy
+});
 
 /// `From` both ways between a C struct and the crate's struct with the same
 /// fields (plain numbers), from one list of the fields.
@@ -127,7 +152,13 @@ pub struct UrvmDynamicsParams {
     /// Entries of `links` and `limit_joint_torque` in use; must equal the
     /// model's number of links.
     pub n_links: u32,
-    /// Water density (kg/m^3), >= 0.
+    /// Water density (kg/m^3), >= 0. It scales the terms given as
+    /// coefficients: the links' normal added mass (`added_mass_coefficient`),
+    /// cross-flow drag (`drag_coefficient`) and skin friction, and the buoyancy
+    /// of vehicle and links. It does not scale the terms given as absolute
+    /// values (the vehicle's `added_mass`, `linear_drag`, `quadratic_drag`, the
+    /// links' `axial_added_mass` and `linear_drag`): `fluid_density = 0` alone
+    /// is not the rigid-body model; `urvm_dynamics_params_rigid_body` is.
     pub fluid_density: f64,
     /// Gravity in the WORLD frame (m/s^2), `[g_x, g_y, g_z]`, `x, y` the plane
     /// of motion; default `[0, 0, -9.81]` (horizontal plane: `G = 0`).
@@ -145,6 +176,19 @@ pub struct UrvmDynamicsParams {
     /// Joint torque limits (N m), > 0 (may be infinite).
     pub limit_joint_torque: [f64; URVM_MAX_LINKS],
 }
+
+struct_fields!(UrvmDynamicsParams {
+    struct_size,
+    n_links,
+    fluid_density,
+    gravity,
+    vehicle,
+    links,
+    limit_surge_force,
+    limit_sway_force,
+    limit_yaw_moment,
+    limit_joint_torque
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDynamicsParams {
@@ -184,6 +228,8 @@ impl UrvmDynamicsParams {
         model: &crate::UrvmModel,
     ) -> FfiResult<DynamicsParams> {
         let defaults = Self::from_params(&DynamicsParams::for_model(model));
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_versioned(ptr, what, defaults)? }.to_params(model)
     }
 
@@ -230,6 +276,12 @@ pub struct UrvmDisturbances {
     pub vehicle_wrench: [f64; 3],
 }
 
+struct_fields!(UrvmDisturbances {
+    struct_size,
+    current,
+    vehicle_wrench
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDisturbances {
     const NAME: &'static str = "UrvmDisturbances";
@@ -243,6 +295,8 @@ pub(crate) unsafe fn read_disturbances(p: *const UrvmDisturbances) -> FfiResult<
     if p.is_null() {
         return Ok(Disturbances::NONE);
     }
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     let d = unsafe { read_versioned(p, "disturbances", UrvmDisturbances::default())? };
     crate::error::check_finite("disturbances.current", &d.current)?;
     crate::error::check_finite("disturbances.vehicle_wrench", &d.vehicle_wrench)?;
@@ -276,18 +330,78 @@ impl Handle for UrvmDynamics {
 /// default vehicle, one heavy-duty link per link, default limits).
 ///
 /// # Safety
-/// `params` NULL or with its `struct_size` set; `model` NULL or a model handle.
+/// `params` must be NULL (refused) or point to a `UrvmDynamicsParams` with its
+/// `struct_size` set; `model` must be a live model handle (NULL is refused
+/// with `URVM_STATUS_NULL_POINTER`: the defaults depend on the geometry).
 #[no_mangle]
 pub unsafe extern "C" fn urvm_dynamics_params_default(
     params: *mut UrvmDynamicsParams,
     model: *const UrvmModel,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_dynamics_params_default", || unsafe {
         let out = VersionedOut::new(params, "params")?;
         let m = copy_model(model)?;
-        out.write(UrvmDynamicsParams::from_params(&DynamicsParams::for_model(
-            &m,
-        )));
+        let p = DynamicsParams::for_model(&m);
+        // The defaults scale with the link lengths (a link's inertia is
+        // m l^2 / 12): a huge geometry must not return infinities.
+        let finite = p
+            .links
+            .iter()
+            .all(|l| l.mass.is_finite() && l.inertia.is_finite() && l.displaced_volume.is_finite());
+        if !finite {
+            return Err(crate::Error::Numerical {
+                what: "the default link parameters of this geometry overflow".into(),
+            }
+            .into());
+        }
+        out.write(UrvmDynamicsParams::from_params(&p));
+        Ok(())
+    })
+}
+
+/// Turn `params` (in place) into the rigid-body model of the same URVM: every
+/// fluid term off, i.e. `fluid_density = 0` **and** the terms that are given
+/// as absolute values rather than as coefficients of the density set to 0 (the
+/// vehicle's `added_mass`, `linear_drag`, `quadratic_drag`, each link's
+/// `axial_added_mass` and `linear_drag`). Masses, inertias, geometry, gravity
+/// and limits are kept. With it `M(q)` is the rigid-body inertia alone, `D = 0`
+/// and `G` is the weight alone. This is the one documented way to get the
+/// rigid-body model (`DynamicsParams::rigid_body` in Rust).
+///
+/// # Safety
+/// `params` must be NULL (refused) or point to a `UrvmDynamicsParams` with its
+/// `struct_size` set, valid for reading and writing that many bytes.
+#[no_mangle]
+pub unsafe extern "C" fn urvm_dynamics_params_rigid_body(
+    params: *mut UrvmDynamicsParams,
+) -> UrvmStatus {
+    call("urvm_dynamics_params_rigid_body", || {
+        // SAFETY: NULL refused; valid for its struct_size bytes by contract.
+        let out = unsafe { VersionedOut::new(params, "params")? };
+        // The caller's struct (its struct_size checked) over the crate's
+        // defaults for the fields an older struct lacks; nothing else is
+        // validated here (urvm_dynamics_create does it).
+        let defaults = UrvmDynamicsParams::from_params(&DynamicsParams::default());
+        // SAFETY: as above.
+        let mut p = unsafe { read_versioned(params as *const _, "params", defaults)? };
+        // The crate's definition, applied to every link entry of the struct.
+        let rigid = DynamicsParams {
+            fluid_density: p.fluid_density,
+            gravity: p.gravity,
+            vehicle: (&p.vehicle).into(),
+            links: p.links.iter().map(LinkParams::from).collect(),
+            limits: ActuatorLimits::unlimited(0),
+        }
+        .rigid_body();
+        p.fluid_density = rigid.fluid_density;
+        p.vehicle = (&rigid.vehicle).into();
+        for (c, l) in p.links.iter_mut().zip(&rigid.links) {
+            *c = l.into();
+        }
+        // SAFETY: checked by VersionedOut::new.
+        unsafe { out.write(p) };
         Ok(())
     })
 }
@@ -303,6 +417,8 @@ pub unsafe extern "C" fn urvm_dynamics_create(
     params: *const UrvmDynamicsParams,
     dynamics_out: *mut *mut UrvmDynamics,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_dynamics_create", || unsafe {
         create(dynamics_out, "dynamics_out", |header| {
             let m = copy_model(model)?;
@@ -329,6 +445,8 @@ pub unsafe extern "C" fn urvm_dynamics_create(
 /// `dynamics` NULL or a pointer from `urvm_dynamics_create`.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_dynamics_free(dynamics: *mut UrvmDynamics) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_dynamics_free", || unsafe { release(dynamics) })
 }
 
@@ -338,6 +456,8 @@ impl UrvmDynamics {
     }
 
     unsafe fn read_q(&mut self, q: *const f64, q_len: usize) -> FfiResult<()> {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_into(&mut self.q, q, q_len, "q") }
     }
 
@@ -348,6 +468,8 @@ impl UrvmDynamics {
         qd: *const f64,
         qd_len: usize,
     ) -> FfiResult<()> {
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe {
             read_into(&mut self.q, q, q_len, "q")?;
             read_into(&mut self.qd, qd, qd_len, "qd")
@@ -365,6 +487,7 @@ impl UrvmDynamics {
         let n = self.n();
         check_out(out, out_len, n * n, what)?;
         eval(self)?;
+        check_finite_out(what, self.mat.as_slice())?;
         for r in 0..n {
             for c in 0..n {
                 // SAFETY: checked above: `out` has n * n values.
@@ -384,12 +507,16 @@ impl UrvmDynamics {
     ) -> FfiResult<()> {
         check_out(out, out_len, self.n(), what)?;
         eval(self)?;
+        check_finite_out(what, &self.out)?;
+        // SAFETY: `out` checked above for n_dof values.
         unsafe { write_out(out, &self.out) };
         Ok(())
     }
 }
 
 unsafe fn read_current(current: *const f64, current_len: usize) -> FfiResult<[f64; 2]> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { read_array::<2>(current, current_len, "current") }
 }
 
@@ -409,6 +536,9 @@ unsafe fn velocity_forces(
     [(q, q_len), (qd, qd_len), (current, current_len)]: [(*const f64, usize); 3],
     (out, out_len): (*mut f64, usize),
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(function, dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -439,6 +569,9 @@ unsafe fn state_map(
     disturbances: *const UrvmDisturbances,
     (out, out_len, out_what): (*mut f64, usize, &'static str),
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut(function, dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -465,6 +598,9 @@ pub unsafe extern "C" fn urvm_dynamics_mass_matrix(
     m: *mut f64,
     m_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_mass_matrix", dynamics, "dynamics", |d| {
             d.read_q(q, q_len)?;
@@ -490,6 +626,9 @@ pub unsafe extern "C" fn urvm_dynamics_coriolis_matrix(
     c: *mut f64,
     c_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_coriolis_matrix", dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -519,6 +658,9 @@ pub unsafe extern "C" fn urvm_dynamics_drag_matrix(
     d_out: *mut f64,
     d_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_drag_matrix", dynamics, "dynamics", |d| {
             d.read_q_qd(q, q_len, qd, qd_len)?;
@@ -543,6 +685,9 @@ pub unsafe extern "C" fn urvm_dynamics_gravity(
     g: *mut f64,
     g_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_mut("urvm_dynamics_gravity", dynamics, "dynamics", |d| {
             d.read_q(q, q_len)?;
@@ -568,13 +713,16 @@ pub unsafe extern "C" fn urvm_dynamics_coriolis_forces(
     out: *mut f64,
     out_len: usize,
 ) -> UrvmStatus {
-    velocity_forces(
-        "urvm_dynamics_coriolis_forces",
-        Dynamics::coriolis_forces,
-        dynamics,
-        [(q, q_len), (qd, qd_len), (current, current_len)],
-        (out, out_len),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        velocity_forces(
+            "urvm_dynamics_coriolis_forces",
+            Dynamics::coriolis_forces,
+            dynamics,
+            [(q, q_len), (qd, qd_len), (current, current_len)],
+            (out, out_len),
+        )
+    }
 }
 
 /// Drag forces `D(q, q' - w)(q' - w)` for the velocity relative to `current`
@@ -594,13 +742,16 @@ pub unsafe extern "C" fn urvm_dynamics_drag_forces(
     out: *mut f64,
     out_len: usize,
 ) -> UrvmStatus {
-    velocity_forces(
-        "urvm_dynamics_drag_forces",
-        Dynamics::drag_forces,
-        dynamics,
-        [(q, q_len), (qd, qd_len), (current, current_len)],
-        (out, out_len),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        velocity_forces(
+            "urvm_dynamics_drag_forces",
+            Dynamics::drag_forces,
+            dynamics,
+            [(q, q_len), (qd, qd_len), (current, current_len)],
+            (out, out_len),
+        )
+    }
 }
 
 /// Inverse dynamics (Eq. 21): the `tau` (`n_dof`) that produces `qdd` in the
@@ -621,15 +772,18 @@ pub unsafe extern "C" fn urvm_dynamics_inverse(
     tau: *mut f64,
     tau_len: usize,
 ) -> UrvmStatus {
-    state_map(
-        "urvm_dynamics_inverse",
-        Dynamics::inverse_dynamics,
-        dynamics,
-        [(q, q_len), (qd, qd_len)],
-        (qdd, qdd_len, "qdd"),
-        disturbances,
-        (tau, tau_len, "tau"),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        state_map(
+            "urvm_dynamics_inverse",
+            Dynamics::inverse_dynamics,
+            dynamics,
+            [(q, q_len), (qd, qd_len)],
+            (qdd, qdd_len, "qdd"),
+            disturbances,
+            (tau, tau_len, "tau"),
+        )
+    }
 }
 
 /// Forward dynamics (Eq. 21): `qdd = M^-1 (tau + Q_ext - C q' - D q' - G)`
@@ -651,13 +805,16 @@ pub unsafe extern "C" fn urvm_dynamics_forward(
     qdd: *mut f64,
     qdd_len: usize,
 ) -> UrvmStatus {
-    state_map(
-        "urvm_dynamics_forward",
-        Dynamics::forward_dynamics,
-        dynamics,
-        [(q, q_len), (qd, qd_len)],
-        (tau, tau_len, "tau"),
-        disturbances,
-        (qdd, qdd_len, "qdd"),
-    )
+    // SAFETY: forwarded contract (this function's `# Safety`).
+    unsafe {
+        state_map(
+            "urvm_dynamics_forward",
+            Dynamics::forward_dynamics,
+            dynamics,
+            [(q, q_len), (qd, qd_len)],
+            (tau, tau_len, "tau"),
+            disturbances,
+            (qdd, qdd_len, "qdd"),
+        )
+    }
 }

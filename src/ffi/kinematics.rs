@@ -9,17 +9,18 @@
 use nalgebra::{DMatrix, Matrix2xX};
 
 use super::args::{
-    check_n_links, check_out, read_into, read_versioned, write_out, write_value, Versioned,
-    VersionedOut,
+    check_finite_out, check_n_links, check_out, read_into, read_versioned, struct_fields,
+    write_out, write_value, Versioned, VersionedOut,
 };
 use super::handles::{call_ref, create, release, with_ref, Handle, Header};
-use super::status::{call, FfiError, FfiResult, UrvmStatus};
+use super::status::{call, FfiResult, UrvmStatus};
 use super::{URVM_MAX_DOF, URVM_MAX_LINKS};
-use crate::error::{check_finite, Error};
+use crate::error::{check_finite, check_len, Error};
 use crate::jacobian::Kinematics;
 use crate::linalg::weighted_pinv;
 use crate::mobility::{
-    arm_manipulability, mobility_gradient, mobility_index, Mobility, MobilityWorkspace, TASK_ROWS,
+    arm_manipulability, kinematics_are_finite, mobility_gradient, mobility_index, Mobility,
+    MobilityWorkspace, TASK_ROWS,
 };
 
 /// Geometry of a planar URVM (Sec. 4, Fig. 2). Versioned: set `struct_size` to
@@ -38,6 +39,13 @@ pub struct UrvmModelParams {
     /// Paper: 1, 1, 1.
     pub links: [f64; URVM_MAX_LINKS],
 }
+
+struct_fields!(UrvmModelParams {
+    struct_size,
+    n_links,
+    r,
+    links
+});
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmModelParams {
@@ -85,6 +93,15 @@ pub struct UrvmMobility {
     pub arm: f64,
 }
 
+struct_fields!(UrvmMobility {
+    struct_size,
+    rho,
+    normalized,
+    sigma_min,
+    sigma_max,
+    arm
+});
+
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmMobility {
     const NAME: &'static str = "UrvmMobility";
@@ -110,6 +127,8 @@ impl Handle for UrvmModel {
 /// # Safety
 /// `model` NULL or a pointer this library returned.
 pub(crate) unsafe fn copy_model(model: *const UrvmModel) -> FfiResult<crate::UrvmModel> {
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { with_ref(model, "model", |m| Ok(m.model.clone())) }
 }
 
@@ -119,6 +138,8 @@ pub(crate) unsafe fn copy_model(model: *const UrvmModel) -> FfiResult<crate::Urv
 /// `params` must be NULL or point to a `UrvmModelParams` whose `struct_size` is set.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_model_params_default(params: *mut UrvmModelParams) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_model_params_default", || unsafe {
         VersionedOut::new(params, "params")?.write(UrvmModelParams::paper());
         Ok(())
@@ -135,6 +156,8 @@ pub unsafe extern "C" fn urvm_model_create(
     params: *const UrvmModelParams,
     model_out: *mut *mut UrvmModel,
 ) -> UrvmStatus {
+    // SAFETY: every pointer argument is checked (NULL, alignment, handle liveness, struct_size)
+    // by the helpers before use, and is valid for its length by this function's contract.
     call("urvm_model_create", || unsafe {
         create(model_out, "model_out", |header| {
             let p = read_versioned(params, "params", UrvmModelParams::paper())?;
@@ -154,6 +177,8 @@ pub unsafe extern "C" fn urvm_model_create(
 /// use by another thread.
 #[no_mangle]
 pub unsafe extern "C" fn urvm_model_free(model: *mut UrvmModel) -> UrvmStatus {
+    // SAFETY: release looks the pointer up in the slab before dropping anything; a live handle is
+    // not in use by another thread, by this function's contract.
     call("urvm_model_free", || unsafe { release(model) })
 }
 
@@ -166,6 +191,9 @@ pub unsafe extern "C" fn urvm_model_n_dof(
     model: *const UrvmModel,
     n_dof_out: *mut usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_model_n_dof", model, "model", |m| {
             write_value(n_dof_out, "n_dof_out", m.model.n_dof())
@@ -184,6 +212,9 @@ pub unsafe extern "C" fn urvm_model_initial_state(
     q: *mut f64,
     q_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_model_initial_state", model, "model", |m| {
             check_out(q, q_len, m.model.n_dof(), "q")?;
@@ -197,9 +228,17 @@ pub unsafe extern "C" fn urvm_model_initial_state(
 unsafe fn kinematics_at(m: &UrvmModel, q: *const f64, q_len: usize) -> FfiResult<Kinematics> {
     let mut buf = [0.0; URVM_MAX_DOF];
     let n = m.model.n_dof();
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { read_into(&mut buf[..n], q, q_len, "q")? };
     let mut k = Kinematics::new(&m.model);
     k.update(&m.model, &buf[..n]);
+    if !kinematics_are_finite(&k) {
+        return Err(Error::Numerical {
+            what: "the kinematics at q are not finite (an angle sum overflows)".into(),
+        }
+        .into());
+    }
     Ok(k)
 }
 
@@ -214,6 +253,8 @@ unsafe fn write_row_major<R: nalgebra::Dim, C: nalgebra::Dim, S>(
     let mut rm = [0.0; TASK_ROWS * URVM_MAX_DOF];
     let len = m.nrows() * m.ncols();
     row_major(m, &mut rm[..len]);
+    // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety` section
+    // requires.
     unsafe { write_out(out, &rm[..len]) };
 }
 
@@ -230,13 +271,18 @@ pub unsafe extern "C" fn urvm_forward_kinematics(
     pose: *mut f64,
     pose_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_forward_kinematics", model, "model", |m| {
             let mut buf = [0.0; URVM_MAX_DOF];
             let n = m.model.n_dof();
             read_into(&mut buf[..n], q, q_len, "q")?;
             check_out(pose, pose_len, 3, "pose")?;
-            write_out(pose, &m.model.forward_kinematics(&buf[..n]));
+            let p = m.model.forward_kinematics(&buf[..n]);
+            check_finite_out("end-effector pose (an angle sum overflows)", &p)?;
+            write_out(pose, &p);
             Ok(())
         })
     }
@@ -255,6 +301,9 @@ pub unsafe extern "C" fn urvm_primary_jacobian(
     jp: *mut f64,
     jp_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_primary_jacobian", model, "model", |m| {
             let k = kinematics_at(m, q, q_len)?;
@@ -278,6 +327,9 @@ pub unsafe extern "C" fn urvm_collective_jacobian(
     ja: *mut f64,
     ja_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_collective_jacobian", model, "model", |m| {
             let k = kinematics_at(m, q, q_len)?;
@@ -305,6 +357,9 @@ pub unsafe extern "C" fn urvm_primary_jacobian_derivative(
     out: *mut f64,
     out_len: usize,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_primary_jacobian_derivative", model, "model", |m| {
             let kin = kinematics_at(m, q, q_len)?;
@@ -319,6 +374,13 @@ pub unsafe extern "C" fn urvm_primary_jacobian_derivative(
             Ok(())
         })
     }
+}
+
+fn check_mobility(m: &UrvmMobility) -> FfiResult<()> {
+    check_finite_out(
+        "mobility",
+        &[m.rho, m.normalized, m.sigma_min, m.sigma_max, m.arm],
+    )
 }
 
 fn mobility_struct(mob: &Mobility, kin: &Kinematics) -> UrvmMobility {
@@ -344,13 +406,17 @@ pub unsafe extern "C" fn urvm_mobility_index(
     q_len: usize,
     mobility: *mut UrvmMobility,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_mobility_index", model, "model", |m| {
             let kin = kinematics_at(m, q, q_len)?;
             let out = VersionedOut::new(mobility, "mobility")?;
             let mut ws = MobilityWorkspace::new(m.model.n_dof());
-            let mob = mobility_index(&kin, &mut ws);
-            out.write(mobility_struct(&mob, &kin));
+            let mob = mobility_struct(&mobility_index(&kin, &mut ws), &kin);
+            check_mobility(&mob)?;
+            out.write(mob);
             Ok(())
         })
     }
@@ -371,6 +437,9 @@ pub unsafe extern "C" fn urvm_mobility_gradient(
     grad_len: usize,
     mobility: *mut UrvmMobility,
 ) -> UrvmStatus {
+    // SAFETY: the handle is checked against the slab (call_mut/call_ref) before any dereference,
+    // and every array and struct pointer is checked (NULL, alignment, length, struct_size) before
+    // use; they are valid for their lengths by this function's contract.
     unsafe {
         call_ref("urvm_mobility_gradient", model, "model", |m| {
             let kin = kinematics_at(m, q, q_len)?;
@@ -379,9 +448,11 @@ pub unsafe extern "C" fn urvm_mobility_gradient(
             let out = VersionedOut::optional(mobility, "mobility")?;
             let mut ws = MobilityWorkspace::new(n);
             let mut g = [0.0; URVM_MAX_DOF];
-            let mob = mobility_gradient(&kin, &mut ws, &mut g[..n]);
+            let mob = mobility_struct(&mobility_gradient(&kin, &mut ws, &mut g[..n]), &kin);
+            check_finite_out("gradient", &g[..n])?;
+            check_mobility(&mob)?;
             write_out(grad, &g[..n]);
-            out.write(mobility_struct(&mob, &kin));
+            out.write(mob);
             Ok(())
         })
     }
@@ -423,15 +494,29 @@ pub unsafe extern "C" fn urvm_weighted_pinv(
             }
         }
         let size = rows * cols;
+        check_len("j", size, j_len)?;
+        check_len("winv", cols, winv_len)?;
         let mut jv = vec![0.0; size];
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_into(&mut jv, j, j_len, "j")? };
         let mut w = vec![0.0; cols];
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { read_into(&mut w, winv, winv_len, "winv")? };
         if let Some(&bad) = w.iter().find(|&&x| x <= 0.0) {
-            return Err(Error::invalid("winv", format!("weights must be > 0, got {bad}")).into());
+            return Err(Error::invalid(
+                "winv",
+                format!("weights must be > 0, got {}", crate::error::Num(bad)),
+            )
+            .into());
         }
         if !(rtol.is_finite() && rtol > 0.0 && rtol < 1.0) {
-            return Err(Error::invalid("rtol", format!("must be in (0, 1), got {rtol}")).into());
+            return Err(Error::invalid(
+                "rtol",
+                format!("must be in (0, 1), got {}", crate::error::Num(rtol)),
+            )
+            .into());
         }
         check_out(out, out_len, size, "out")?;
         let jm = DMatrix::from_row_slice(rows, cols, &jv);
@@ -442,11 +527,9 @@ pub unsafe extern "C" fn urvm_weighted_pinv(
                 rm[r * rows + c] = p[(r, c)];
             }
         }
-        if rm.iter().any(|v| !v.is_finite()) {
-            return Err(FfiError::Core(Error::Numerical {
-                what: "the pseudoinverse is not finite".into(),
-            }));
-        }
+        check_finite_out("pseudoinverse", &rm)?;
+        // SAFETY: forwarded contract: the caller guarantees what this function's `# Safety`
+        // section requires.
         unsafe { write_out(out, &rm) };
         Ok(())
     })

@@ -20,4 +20,8 @@ bash cmake/install.sh "$build/prefix" >/dev/null
 vg=(valgrind --quiet --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible)
 "${vg[@]}" "$build/harness/urvm_harness" --cli "$root/target/release/urvm" --dt 0.01
 "${vg[@]}" "$build/harness/urvm_readme_example" >/dev/null
-echo "valgrind: harness and README example clean (no errors, no leaks)"
+"${vg[@]}" "$build/harness/urvm_hardening" >/dev/null
+# The fuzz under valgrind: another seed, fewer calls (its batches are forked
+# children, each checked by valgrind on its own).
+"${vg[@]}" "$build/harness/urvm_fuzz" --calls 20000 --batch 2000 --seed 7
+echo "valgrind: harness, README example, hardening cases and fuzz clean (no errors, no leaks)"
