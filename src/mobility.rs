@@ -558,7 +558,7 @@ fn complete_orthonormal(m: &mut DMatrix<f64>) {
                 }
             }
             let nx = x.norm();
-            if best.as_ref().map_or(true, |(b, _)| nx > *b) {
+            if best.as_ref().is_none_or(|(b, _)| nx > *b) {
                 best = Some((nx, x));
             }
         }

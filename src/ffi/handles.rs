@@ -151,7 +151,7 @@ fn slot_of(p: usize) -> Option<&'static Slot> {
         }
         let start = base as usize;
         let end = start + chunk_len(k) * size;
-        if (start..end).contains(&p) && (p - start) % size == 0 {
+        if (start..end).contains(&p) && (p - start).is_multiple_of(size) {
             // SAFETY: a slot of an allocated (never freed, initialised) chunk.
             return Some(unsafe { &*(p as *const Slot) });
         }
