@@ -139,3 +139,32 @@ def test_fmpy_ssp_master_equals_libcosim_with_its_zero_start(structure, tmp_path
     print(f"\nh = {h:g} s: fmpy SSP vs libcosim with the zero start {worst:.3g}; the zero start moves the run by {moved:.3g}")
     assert worst <= 1e-9, worst
     assert moved > 1e-6, "the zero start should matter"
+
+
+# Arms other than the paper's: `urvm fmu --links` builds the components and the
+# OSP structure for them; libcosim composes them as for 3 links.
+ARMS = {1: "1.5", 6: "0.6,0.6,0.5,0.5,0.4,0.4"}
+
+
+@pytest.mark.parametrize("n", sorted(ARMS))
+def test_libcosim_composes_the_components_of_any_arm(tmp_path, n):
+    import subprocess
+
+    links, h = ARMS[n], 1e-2
+    out = tmp_path / "fmu"
+    subprocess.run([str(URVM), "fmu", "--links", links, "--out-dir", str(out)], check=True, cwd=ROOT,
+                   capture_output=True)
+    osp = out / "urvm_loop_osp" / "OspSystemStructure.xml"
+    plant = plant_outputs(n)
+    run = run_osp(osp, h, STOP, {"plant": plant, "controller": tau_outputs(n)}, tmp_path / "osp")
+    mono_csv = tmp_path / "mono.csv"
+    subprocess.run([str(URVM), "simulate", "--dynamics", "--links", links, "--sampled", repr(h), "--delay", "1",
+                    "--out", str(mono_csv), "--quiet"], check=True, cwd=ROOT)
+    mono = np.genfromtxt(mono_csv, delimiter=",", names=True)
+    a, b = on_common_times(run["plant"], mono)
+    assert len(a) >= round(STOP / h) - 1, len(a)
+    worst = max(float(np.max(np.abs(a[v] - b[c]))) for v, c in monolithic_columns(n).items())
+    print(f"\nn = {n}, h = {h:g} s: max |libcosim - monolithic| = {worst:.3g}")
+    assert worst <= 1e-9, worst
+    for v in plant:
+        assert np.all(np.isfinite(run["plant"][v])), v
