@@ -142,7 +142,10 @@ def test_fmpy_ssp_master_equals_libcosim_with_its_zero_start(structure, tmp_path
 
 
 # Arms other than the paper's: `urvm fmu --links` builds the components and the
-# OSP structure for them; libcosim composes them as for 3 links.
+# OSP structure for them; libcosim composes them as for 3 links, at 1 ms. (At
+# 10 ms the sampled loop of this 6-link arm is itself not well behaved: after
+# about 4.5 s the joint rates reach tens of rad/s in the monolithic run as in
+# the composed one, and the two, equal to 3e-10 until 4 s, part there.)
 ARMS = {1: "1.5", 6: "0.6,0.6,0.5,0.5,0.4,0.4"}
 
 
@@ -150,7 +153,7 @@ ARMS = {1: "1.5", 6: "0.6,0.6,0.5,0.5,0.4,0.4"}
 def test_libcosim_composes_the_components_of_any_arm(tmp_path, n):
     import subprocess
 
-    links, h = ARMS[n], 1e-2
+    links, h = ARMS[n], 1e-3
     out = tmp_path / "fmu"
     subprocess.run([str(URVM), "fmu", "--links", links, "--out-dir", str(out)], check=True, cwd=ROOT,
                    capture_output=True)
