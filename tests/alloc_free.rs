@@ -7,9 +7,6 @@
 //! mobility index and gradient, once the objects exist, and `fmi2DoStep`
 //! through the FMU's exported C functions.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::DMatrix;
 use urvm::control::{ComputedTorque, ComputedTorqueConfig};
 use urvm::dynamics::{Disturbances, DynamicsParams, Plant, UrvmDynamics};
@@ -19,42 +16,12 @@ use urvm::trajectory::TaskSample;
 use urvm::CaseStudy;
 use urvm::{Integrator, KinematicLoop, Resolver, ResolverParams, Scheme, Trajectory, UrvmModel};
 
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 #[path = "common/fmu_host.rs"]
 mod fmu_host;
 
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count_one() {
-    // `try_with`: the thread-local may be gone while the thread exits.
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        System.realloc(ptr, layout, new_size)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.with(Cell::get);
-    f();
-    ALLOCS.with(Cell::get) - before
-}
+use counting_alloc::allocations;
 
 #[test]
 fn dynamics_plant_and_controller_steps_do_not_allocate() {
