@@ -54,7 +54,9 @@ pub fn model_description(def: &dyn ModelDefinition) -> String {
     render(def, &guid_of(def))
 }
 
-fn esc(s: &str) -> String {
+/// `s` with the five XML special characters escaped, for text and attribute
+/// values (modelDescription.xml, and the system structure files of the models).
+pub fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for c in s.chars() {
         match c {

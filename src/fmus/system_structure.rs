@@ -33,7 +33,7 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::fmi::model::ModelDefinition;
 use crate::fmi::variables::{Causality, UnitDef, VarType};
-use crate::fmi::xml::fmt_start;
+use crate::fmi::xml::{esc, fmt_start};
 
 /// The FMI causality of a port, as far as the structure files care.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -174,21 +174,6 @@ pub fn connections(components: &[Component]) -> Result<Vec<Connection>> {
         }
     }
     Ok(out)
-}
-
-fn esc(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&apos;"),
-            c => o.push(c),
-        }
-    }
-    o
 }
 
 /// The XML declaration and the generated-file comment.
