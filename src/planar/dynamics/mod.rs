@@ -76,9 +76,9 @@ mod damping;
 mod energy;
 mod gravity;
 mod mass_matrix;
-mod newton_euler;
 pub mod params;
 pub mod plant;
+mod rnea;
 pub mod saturation;
 
 pub use params::{ActuatorLimits, DynamicsParams, LinkParams, ModelScale, VehicleParams};
