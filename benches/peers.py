@@ -23,6 +23,18 @@ With UPDATE_PINOCCHIO_DATA=1 it rewrites tests/data/pinocchio_floating_base.txt,
 Pinocchio's results at 16 of those states, which tests/spatial_dynamics.rs
 holds urvm to without Pinocchio.
 
+With `--pinocchio PREFIX` the planar model's mass matrix is measured too:
+Pinocchio's crba on the planar URVM at 3, 6, 12, 18 and 24 links (a
+JointModelPlanar root and one JointModelRZ per link, rigid bodies;
+benches/peers/pinocchio_planar_bench.cpp) at the configurations that
+`examples/planar_mass_matrix_states` writes with urvm's composite-rigid-body M,
+which Pinocchio's is held to, beside that example's own timings of urvm's
+CRBA and of the Jacobian-assembled M, in the same run and by the same
+protocol. With UPDATE_PINOCCHIO_DATA=1 it rewrites
+tests/data/pinocchio_planar_mass_matrix.txt, Pinocchio's M at 2
+configurations per system, which tests/planar_crba_pinocchio.rs holds urvm
+to without Pinocchio.
+
 Run from the repository root after `cargo build --release --examples`:
 
     .venv/bin/python benches/peers.py [--pinocchio PREFIX]
@@ -47,6 +59,10 @@ PIN_SRC = os.path.join(ROOT, "benches", "peers", "pinocchio_bench.cpp")
 PIN_EXE = os.path.join(ROOT, "target", "release", "pinocchio_bench")
 PIN_DYN_SRC = os.path.join(ROOT, "benches", "peers", "pinocchio_dynamics_bench.cpp")
 PIN_DYN_EXE = os.path.join(ROOT, "target", "release", "pinocchio_dynamics_bench")
+PIN_PLANAR_SRC = os.path.join(ROOT, "benches", "peers", "pinocchio_planar_bench.cpp")
+PIN_PLANAR_EXE = os.path.join(ROOT, "target", "release", "pinocchio_planar_bench")
+#: The planar systems' numbers of links (examples/planar_mass_matrix_states).
+PLANAR_LINKS = (3, 6, 12, 18, 24)
 #: Pinocchio's results against urvm's at the same states (relative to the
 #: largest entry): rounding of two O(n) recursions, a few eps.
 DYN_TOL = 1e-12
@@ -124,6 +140,7 @@ def main():
     print(f"| + rho and its gradient (urvm only) | | | {get('spatial', 'fk_jacobian_rho_grad_ns')} |")
     if a.pinocchio and os.path.exists(os.path.join(a.pinocchio, "include", "pinocchio")):
         good &= dynamics(a.pinocchio)
+        good &= planar(a.pinocchio)
     if not good:
         sys.exit(1)
 
@@ -136,17 +153,26 @@ def criterion_median(group, func):
         return json.load(f)["median"]["point_estimate"]
 
 
+def build_pinocchio(prefix, src, exe):
+    """Compile `src` against the cmeel prefix's Pinocchio into `exe` if stale."""
+    if stale(exe, src):
+        lib = os.path.join(prefix, "lib")
+        os.makedirs(os.path.dirname(exe), exist_ok=True)
+        subprocess.run(["g++", "-O2", "-DNDEBUG", "-std=c++17", *PIN_DEFS,
+                        "-I" + os.path.join(prefix, "include"), "-I/usr/include/eigen3", src,
+                        "-L" + lib, "-Wl,-rpath," + lib, "-lpinocchio_default", "-o", exe], check=True)
+
+
+def example(name):
+    """The built example `name` (release preferred), or None."""
+    paths = [os.path.join(ROOT, "target", d, "examples", name) for d in ("release", "debug")]
+    return next((p for p in paths if os.path.exists(p)), None)
+
+
 def dynamics(prefix):
     """Pinocchio's floating-base rnea/crba/aba against urvm's; False if they disagree."""
-    if stale(PIN_DYN_EXE, PIN_DYN_SRC):
-        lib = os.path.join(prefix, "lib")
-        os.makedirs(os.path.dirname(PIN_DYN_EXE), exist_ok=True)
-        subprocess.run(["g++", "-O2", "-DNDEBUG", "-std=c++17", *PIN_DEFS,
-                        "-I" + os.path.join(prefix, "include"), "-I/usr/include/eigen3", PIN_DYN_SRC,
-                        "-L" + lib, "-Wl,-rpath," + lib, "-lpinocchio_default", "-o",
-                        PIN_DYN_EXE], check=True)
-    dump = [os.path.join(ROOT, "target", d, "examples", "spatial_dynamics_states") for d in ("release", "debug")]
-    dump = next((d for d in dump if os.path.exists(d)), None)
+    build_pinocchio(prefix, PIN_DYN_SRC, PIN_DYN_EXE)
+    dump = example("spatial_dynamics_states")
     if dump is None:
         print("dynamics: skipped (cargo build --examples first)")
         return True
@@ -172,6 +198,46 @@ def dynamics(prefix):
     for k in ("rnea", "crba", "aba"):
         u = criterion_median("spatial_dynamics", k)
         print(f"| {k} | {t[k + '_ns']:.0f} ns | {'' if u is None else f'{u:.0f} ns'} |")
+    return good
+
+
+def planar(prefix):
+    """Pinocchio's crba on the planar URVM against urvm's M, timed side by side;
+    False if they disagree."""
+    build_pinocchio(prefix, PIN_PLANAR_SRC, PIN_PLANAR_EXE)
+    dump = example("planar_mass_matrix_states")
+    if dump is None:
+        print("planar: skipped (cargo build --examples first)")
+        return True
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "planar.txt")
+        out = subprocess.run([dump, "--out", path], check=True, capture_output=True, text=True).stdout
+        golden = []
+        if os.environ.get("UPDATE_PINOCCHIO_DATA") == "1":
+            golden = ["--golden", os.path.join(ROOT, "tests", "data", "pinocchio_planar_mass_matrix.txt")]
+        out += subprocess.run([PIN_PLANAR_EXE, path, *golden], check=True, capture_output=True,
+                              text=True).stdout
+    t = {}
+    for line in out.splitlines():
+        who, key, val = line.split()
+        t[(who, key)] = float(val)
+    errs = [t[("pinocchio", f"planar_crba_rel_err_{n}")] for n in PLANAR_LINKS]
+    errs_assembled = [t[("planar", f"assembled_rel_err_{n}")] for n in PLANAR_LINKS]
+    good = max(errs) <= DYN_TOL and max(errs_assembled) <= DYN_TOL
+    print()
+    print(f"planar M, pinocchio crba vs urvm crba (relative): max {max(errs):.1e}; urvm crba vs the "
+          f"Jacobian-assembled M: max {max(errs_assembled):.1e} ({'within' if good else 'NOT within'} {DYN_TOL:g})")
+    print()
+    print("| planar URVM, n links (n_dof) | Pinocchio crba, LOCAL | Pinocchio crba, WORLD | urvm CRBA "
+          "| urvm M from the Jacobians | urvm CRBA / Pinocchio's faster |")
+    print("|---|---|---|---|---|---|")
+    for n in PLANAR_LINKS:
+        loc = t[("pinocchio", f"planar_crba_local_ns_{n}")]
+        world = t[("pinocchio", f"planar_crba_world_ns_{n}")]
+        crba = t[("planar", f"crba_ns_{n}")]
+        assembled = t[("planar", f"assembled_ns_{n}")]
+        print(f"| {n} ({n + 3}) | {loc:.0f} ns | {world:.0f} ns | {crba:.0f} ns | {assembled:.0f} ns "
+              f"| {crba / min(loc, world):.2f} |")
     return good
 
 

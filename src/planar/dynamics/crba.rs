@@ -5,33 +5,91 @@
 //! model's own.
 //!
 //! # Planar spatial vectors
-//! A body twist is `[u, v, omega]` in body coordinates (m/s, rad/s), the
-//! inertia of body `b` the 3x3 [`UrvmDynamics::body_inertia`] (rigid plus
-//! added, at its frame origin; kg, kg m, kg m^2). Link `b`'s frame sits on
-//! joint `b`, a distance `lever_{b-1}` along the x axis of body `b - 1` (the
-//! vehicle's `r`, then the link lengths), turned by `q_b`; so the motion
-//! transform from body `b - 1` to body `b` is
-//! `X_b = [[c, s, L s], [-s, c, L c], [0, 0, 1]]` (`c, s` of `q_b`, `L` the
-//! lever), the joint's subspace `S_b = [0, 0, 1]`, and the vehicle's, for
-//! `q_0' = [x', y', psi']` in the WORLD frame, `S_0 = blockdiag(R(psi)^T, 1)`.
+//! A twist is `[u, v, omega]` (m/s, rad/s), the velocity of a frame's origin
+//! in that frame's axes and the angular rate; a planar inertia is the
+//! symmetric 3x3 `I = [[A, b], [b^T, d]]` at a frame's origin (`A` 2x2, kg;
+//! `b` kg m; `d` kg m^2) with kinetic energy `nu^T I nu / 2`. Body `b`'s
+//! inertia is [`UrvmDynamics::body_inertia`] (rigid plus added) in its own
+//! frame. All of them are carried into one frame, the vehicle's body frame
+//! `{0}` at its centre of mass (which keeps the numbers independent of where
+//! the vehicle is): a body whose frame is turned by `phi` and placed at `o`
+//! in `{0}` sees the twist `nu_b = X nu_0`, `X = [[R^T, R^T k], [0, 1]]`
+//! with `R = R(phi)` and `k = (-o_y, o_x)` (Featherstone's Eq. 2.24 in the
+//! plane), so its inertia in `{0}` is
+//! `X^T I X = [[R A R^T, R b + A' k], [., d + k^T A' k + 2 k^T R b]]`,
+//! `A' = R A R^T`.
 //!
 //! # Algorithm
-//! `I^c_b = I_b + X_{b+1}^T I^c_{b+1} X_{b+1}` inward; `M_bb = S_b^T I^c_b S_b`;
-//! with `F = I^c_b S_b`, `F <- X_j^T F` up the chain, `M_{j b} = S_j^T F`
-//! (the vehicle's rows `S_0^T F`); `M_00 = S_0^T I^c_0 S_0`. O(n^2), on the
-//! stack (no allocation).
+//! Joint `j`'s motion subspace in `{0}` is the unit rotation about its axis
+//! at `o_j`, `S_j = [o_jy, -o_jx, 1]`; the vehicle's, for `q_0' = [x', y',
+//! psi']` in the WORLD frame, `S_0 = blockdiag(R(psi)^T, 1)`. The composite
+//! inertia of the subtree at `b` is the sum `I^c_b = sum_{k >= b} X_k^T I_k
+//! X_k`, and with `F_b = I^c_b S_b`: `M_jb = S_j^T F_b` for `j <= b` (the
+//! vehicle's rows `S_0^T F_b`), `M_00 = S_0^T I^c_0 S_0` (Featherstone's
+//! Table 6.2 with every quantity in `{0}`, as Pinocchio's `crba` in its WORLD
+//! convention). O(n) for the poses and composite inertias, then O(n^2) for
+//! the independent dot products `S_j^T F_b`, on the stack (no allocation).
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::DMatrix;
 
 use crate::error::{check_len, Result};
 use crate::planar::model::{MAX_LINKS, VEHICLE_DOF};
 
 use super::UrvmDynamics;
 
-/// `X_b` of the module docs for joint angle `q` and lever `lever`.
-fn link_transform(q: f64, lever: f64) -> Matrix3<f64> {
-    let (s, c) = q.sin_cos();
-    Matrix3::new(c, s, lever * s, -s, c, lever * c, 0.0, 0.0, 1.0)
+/// A symmetric planar inertia `[[a00, a01, b0], [a01, a11, b1], [b0, b1, d]]`
+/// at a frame's origin (module docs).
+#[derive(Debug, Clone, Copy, Default)]
+struct PlanarInertia {
+    a00: f64,
+    a01: f64,
+    a11: f64,
+    b0: f64,
+    b1: f64,
+    d: f64,
+}
+
+impl PlanarInertia {
+    /// The inertia of a body whose frame is turned by `(cos, sin)` of `phi` and
+    /// placed at `o` in `{0}`, in `{0}` (`X^T I X` of the module docs).
+    fn carried(&self, cos: f64, sin: f64, o: [f64; 2]) -> PlanarInertia {
+        let (c, s) = (cos, sin);
+        // R A, then (R A) R^T, R = [[c, -s], [s, c]].
+        let (p00, p01) = (c * self.a00 - s * self.a01, c * self.a01 - s * self.a11);
+        let (p10, p11) = (s * self.a00 + c * self.a01, s * self.a01 + c * self.a11);
+        let a00 = p00 * c - p01 * s;
+        let a01 = p00 * s + p01 * c;
+        let a11 = p10 * s + p11 * c;
+        let rb = [c * self.b0 - s * self.b1, s * self.b0 + c * self.b1];
+        let k = [-o[1], o[0]];
+        let ak = [a00 * k[0] + a01 * k[1], a01 * k[0] + a11 * k[1]];
+        PlanarInertia {
+            a00,
+            a01,
+            a11,
+            b0: rb[0] + ak[0],
+            b1: rb[1] + ak[1],
+            d: self.d + k[0] * ak[0] + k[1] * ak[1] + 2.0 * (k[0] * rb[0] + k[1] * rb[1]),
+        }
+    }
+
+    fn add(&mut self, o: &PlanarInertia) {
+        self.a00 += o.a00;
+        self.a01 += o.a01;
+        self.a11 += o.a11;
+        self.b0 += o.b0;
+        self.b1 += o.b1;
+        self.d += o.d;
+    }
+
+    /// `I [x, y, 1]`: the momentum of the unit rotation about `(-y, x)`.
+    fn times_joint(&self, x: f64, y: f64) -> [f64; 3] {
+        [
+            self.a00 * x + self.a01 * y + self.b0,
+            self.a01 * x + self.a11 * y + self.b1,
+            self.b0 * x + self.b1 * y + self.d,
+        ]
+    }
 }
 
 /// `M(q)` by the composite-rigid-body algorithm (module docs), written into
@@ -48,53 +106,66 @@ pub fn composite_mass_matrix(
     check_len("M", n, m.nrows())?;
     check_len("M", n, m.ncols())?;
     let nl = model.n_links();
-    let mut xup = [Matrix3::identity(); MAX_LINKS + 1];
-    let mut ic = [Matrix3::zeros(); MAX_LINKS + 1];
-    for (b, x) in xup.iter_mut().enumerate().take(nl + 1).skip(1) {
-        let lever = if b == 1 {
-            model.r()
-        } else {
-            model.links()[b - 2]
+    // Joint b's subspace in {0}: S_b = [sx_b, sy_b, 1] = [o_by, -o_bx, 1].
+    let mut sx = [0.0; MAX_LINKS + 1];
+    let mut sy = [0.0; MAX_LINKS + 1];
+    let mut ic = [PlanarInertia::default(); MAX_LINKS + 1];
+    let mut o = [model.r(), 0.0];
+    let mut phi = 0.0;
+    for b in 0..=nl {
+        let i = dynamics.body_inertia(b);
+        let own = PlanarInertia {
+            a00: i[(0, 0)],
+            a01: i[(0, 1)],
+            a11: i[(1, 1)],
+            b0: i[(0, 2)],
+            b1: i[(1, 2)],
+            d: i[(2, 2)],
         };
-        *x = link_transform(q[VEHICLE_DOF + b - 1], lever);
-    }
-    for (b, c) in ic.iter_mut().enumerate().take(nl + 1) {
-        *c = dynamics.body_inertia(b);
+        if b == 0 {
+            ic[0] = own;
+            continue;
+        }
+        phi += q[VEHICLE_DOF + b - 1];
+        let (s, c) = phi.sin_cos();
+        ic[b] = own.carried(c, s, o);
+        sx[b] = o[1];
+        sy[b] = -o[0];
+        let lever = model.links()[b - 1];
+        o = [o[0] + lever * c, o[1] + lever * s];
     }
     for b in (1..=nl).rev() {
-        let carried = xup[b].transpose() * ic[b] * xup[b];
-        ic[b - 1] += carried;
+        let child = ic[b];
+        ic[b - 1].add(&child);
     }
     let (sp, cp) = q[2].sin_cos();
-    // S_0: columns x', y', psi' as body twists.
-    let s0 = Matrix3::new(cp, sp, 0.0, -sp, cp, 0.0, 0.0, 0.0, 1.0);
-    let joint = Vector3::new(0.0, 0.0, 1.0);
-    m.fill(0.0);
-    for b in (1..=nl).rev() {
+    let ms = m.as_mut_slice();
+    for b in 1..=nl {
         let db = VEHICLE_DOF + b - 1;
-        let mut f = ic[b] * joint;
-        m[(db, db)] = f[2];
-        let mut j = b;
-        while j > 0 {
-            f = xup[j].transpose() * f;
-            j -= 1;
-            if j == 0 {
-                let col = s0.transpose() * f;
-                for r in 0..VEHICLE_DOF {
-                    m[(r, db)] = col[r];
-                    m[(db, r)] = col[r];
-                }
-            } else {
-                let dj = VEHICLE_DOF + j - 1;
-                m[(dj, db)] = f[2];
-                m[(db, dj)] = f[2];
-            }
+        let f = ic[b].times_joint(sx[b], sy[b]);
+        // Column db, rows 0..=db: the vehicle's S_0^T F, then S_j^T F.
+        let col = &mut ms[db * n..db * n + db + 1];
+        col[0] = cp * f[0] - sp * f[1];
+        col[1] = sp * f[0] + cp * f[1];
+        col[2] = f[2];
+        for (j, x) in col[VEHICLE_DOF..].iter_mut().enumerate() {
+            *x = sx[j + 1] * f[0] + sy[j + 1] * f[1] + f[2];
         }
     }
-    let m00 = s0.transpose() * ic[0] * s0;
-    for r in 0..VEHICLE_DOF {
-        for c in 0..VEHICLE_DOF {
-            m[(r, c)] = 0.5 * (m00[(r, c)] + m00[(c, r)]);
+    // M_00 = S_0^T I^c_0 S_0: R A R^T, R b, d with R = R(psi).
+    let top = ic[0].carried(cp, sp, [0.0, 0.0]);
+    let block = [
+        [top.a00, top.a01, top.b0],
+        [top.a01, top.a11, top.b1],
+        [top.b0, top.b1, top.d],
+    ];
+    for (c, column) in block.iter().enumerate() {
+        ms[c * n..c * n + VEHICLE_DOF].copy_from_slice(column);
+    }
+    // The lower triangle from the upper.
+    for c in 0..n {
+        for r in c + 1..n {
+            ms[c * n + r] = ms[r * n + c];
         }
     }
     Ok(())
@@ -129,7 +200,7 @@ mod tests {
     fn composite_mass_matrix_equals_the_jacobian_mass_matrix() {
         let mut rng = 3u64;
         let mut systems = vec![UrvmDynamics::case_study(), general()];
-        for n in 1..=6 {
+        for n in (1..=6).chain([12, 18, 24, MAX_LINKS]) {
             let links: Vec<f64> = (0..n).map(|_| 0.3 + splitmix(&mut rng)).collect();
             let model = PlanarModel::new(0.2 + splitmix(&mut rng), &links).unwrap();
             systems.push(UrvmDynamics::new(&model, DynamicsParams::for_model(&model)).unwrap());
