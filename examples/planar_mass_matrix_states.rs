@@ -36,41 +36,21 @@
 
 use std::fmt::Write as _;
 use std::hint::black_box;
-use std::time::Instant;
 
 use nalgebra::DMatrix;
 use urvm::planar::dynamics::crba::composite_mass_matrix;
 use urvm::planar::dynamics::{DynamicsParams, UrvmDynamics};
 use urvm::PlanarModel;
 
+#[path = "common/batches.rs"]
+mod batches;
+use batches::batches;
+#[path = "common/splitmix.rs"]
+mod splitmix;
+use splitmix::uniform;
+
 /// The numbers of links measured.
 const LINKS: [usize; 5] = [3, 6, 12, 18, 24];
-
-/// SplitMix64 in `[lo, hi)`.
-fn uniform(state: &mut u64, lo: f64, hi: f64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-}
-
-/// Median ns per call of `f(i)` over 400 batches of 100 consecutive `i`
-/// (mod `n`), as `batches` of `benches/peers/bench_common.hpp`.
-fn batches(n: usize, mut f: impl FnMut(usize)) -> f64 {
-    let mut t = Vec::with_capacity(400);
-    let mut i = 0;
-    for _ in 0..400 {
-        let t0 = Instant::now();
-        for _ in 0..100 {
-            f(i % n);
-            i += 1;
-        }
-        t.push(t0.elapsed().as_nanos() as f64 / 100.0);
-    }
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -26,14 +26,9 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use urvm::spatial::dynamics::{aba, crba, rnea, RigidBodyModel, Workspace};
 use urvm::spatial::{ArmSpec, JointKind, RigidInertia, SpatialModel, Transform, VehiclePose};
 
-/// SplitMix64 in `[lo, hi)`.
-fn uniform(state: &mut u64, lo: f64, hi: f64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    lo + (hi - lo) * (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64)
-}
+#[path = "common/splitmix.rs"]
+mod splitmix;
+use splitmix::uniform;
 
 fn body_line(kind: u8, origin: &Transform, axis: &Vector3<f64>, b: &RigidInertia) -> String {
     let r = origin.rotation;

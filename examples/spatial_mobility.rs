@@ -17,13 +17,16 @@
 
 use std::hint::black_box;
 use std::io::Write;
-use std::time::Instant;
 
 use urvm::spatial::mobility::MobilityPath;
 use urvm::spatial::{
     spatial_mobility_gradient, ArmSpec, SpatialKinematics, SpatialMobilityWorkspace, SpatialModel,
     VehiclePose,
 };
+
+#[path = "common/batches.rs"]
+mod batches;
+use batches::batches;
 
 /// SplitMix64 in `[0, 1)`.
 fn uniform(state: &mut u64) -> f64 {
@@ -32,26 +35,6 @@ fn uniform(state: &mut u64) -> f64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    v[v.len() / 2]
-}
-
-/// Median ns per call of `f(i)` over batches of 100 consecutive `i`.
-fn batches(n: usize, mut f: impl FnMut(usize)) -> f64 {
-    let mut t = Vec::new();
-    let mut i = 0;
-    for _ in 0..400 {
-        let t0 = Instant::now();
-        for _ in 0..100 {
-            f(i % n);
-            i += 1;
-        }
-        t.push(t0.elapsed().as_nanos() as f64 / 100.0);
-    }
-    median(&mut t)
 }
 
 fn main() {
