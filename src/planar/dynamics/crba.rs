@@ -14,8 +14,8 @@
 //! `{0}` at its centre of mass (which keeps the numbers independent of where
 //! the vehicle is): a body whose frame is turned by `phi` and placed at `o`
 //! in `{0}` sees the twist `nu_b = X nu_0`, `X = [[R^T, R^T k], [0, 1]]`
-//! with `R = R(phi)` and `k = (-o_y, o_x)` (Featherstone's Eq. 2.24 in the
-//! plane), so its inertia in `{0}` is
+//! with `R = R(phi)` and `k = (-o_y, o_x)` (Featherstone
+//! 2008, Ch. 2, planar vectors), so its inertia in `{0}` is
 //! `X^T I X = [[R A R^T, R b + A' k], [., d + k^T A' k + 2 k^T R b]]`,
 //! `A' = R A R^T`.
 //!
