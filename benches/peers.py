@@ -169,6 +169,13 @@ def example(name):
     return next((p for p in paths if os.path.exists(p)), None)
 
 
+def golden_args(name):
+    """`--golden tests/data/NAME` when UPDATE_PINOCCHIO_DATA=1, else nothing."""
+    if os.environ.get("UPDATE_PINOCCHIO_DATA") == "1":
+        return ["--golden", os.path.join(ROOT, "tests", "data", name)]
+    return []
+
+
 def dynamics(prefix):
     """Pinocchio's floating-base rnea/crba/aba against urvm's; False if they disagree."""
     build_pinocchio(prefix, PIN_DYN_SRC, PIN_DYN_EXE)
@@ -179,9 +186,7 @@ def dynamics(prefix):
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "dynamics.txt")
         subprocess.run([dump, "--out", path], check=True)
-        golden = []
-        if os.environ.get("UPDATE_PINOCCHIO_DATA") == "1":
-            golden = ["--golden", os.path.join(ROOT, "tests", "data", "pinocchio_floating_base.txt")]
+        golden = golden_args("pinocchio_floating_base.txt")
         out = subprocess.run([PIN_DYN_EXE, path, *golden], check=True, capture_output=True, text=True).stdout
     t = {}
     for line in out.splitlines():
@@ -212,9 +217,7 @@ def planar(prefix):
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "planar.txt")
         out = subprocess.run([dump, "--out", path], check=True, capture_output=True, text=True).stdout
-        golden = []
-        if os.environ.get("UPDATE_PINOCCHIO_DATA") == "1":
-            golden = ["--golden", os.path.join(ROOT, "tests", "data", "pinocchio_planar_mass_matrix.txt")]
+        golden = golden_args("pinocchio_planar_mass_matrix.txt")
         out += subprocess.run([PIN_PLANAR_EXE, path, *golden], check=True, capture_output=True,
                               text=True).stdout
     t = {}
