@@ -79,7 +79,7 @@ impl KinematicFrame {
 
 /// Entries of a memory of a loop with `n_coords`, `n_dof` and station `S`.
 pub(super) fn memory_len<S: StationMemory>(n_coords: usize, n_dof: usize) -> usize {
-    3 + 2 * n_coords + n_dof + DIAG_LEN + 13 + 2 * S::LEN
+    3 + 2 * n_coords + n_dof + DIAG_LEN + resolver_memory_len::<S>()
 }
 
 /// Write a memory (`buf` of [`memory_len`]).
@@ -126,7 +126,14 @@ fn put_station<S: StationMemory>(w: &mut Writer, s: Option<&S>) {
     w.pos += S::LEN;
 }
 
-fn write_resolver_memory<S: StationMemory>(w: &mut Writer, m: &ResolverMemory<S>) {
+/// Entries of a resolver's memory in the layout of the module docs (the last
+/// row of the table), for the controllers that save one beside their own state.
+pub(crate) const fn resolver_memory_len<S: StationMemory>() -> usize {
+    13 + 2 * S::LEN
+}
+
+/// Write the resolver's memory `m` (the last row of the module docs' table).
+pub(crate) fn write_resolver_memory<S: StationMemory>(w: &mut Writer, m: &ResolverMemory<S>) {
     w.option(m.prev_rho.as_ref().map(std::slice::from_ref), 1);
     put_station(w, m.prev_pose.as_ref());
     match m.latch {
@@ -249,7 +256,8 @@ fn take_station<S: StationMemory>(r: &mut Reader, what: &'static str) -> Result<
     S::read_values(v)
 }
 
-fn read_resolver_memory<S: StationMemory>(r: &mut Reader) -> Result<ResolverMemory<S>> {
+/// Read and check a resolver's memory written by [`write_resolver_memory`].
+pub(crate) fn read_resolver_memory<S: StationMemory>(r: &mut Reader) -> Result<ResolverMemory<S>> {
     let prev_rho = r.option::<1>("resolver.prev_rho")?.map(|v| v[0]);
     let has_pose = r.flag("resolver.prev_pose flag")?;
     let prev_pose = if has_pose {

@@ -51,19 +51,16 @@ use crate::control_loop::{ReferenceGenerator, StepInfo};
 use crate::csv::RunTable;
 use crate::error::{Error, Result};
 use crate::spatial::case_study::SpatialCaseStudy;
-use crate::spatial::control::{
-    ComputedTorqueConfig, SpatialCommand, SpatialComputedTorque, SpatialState,
-};
+use crate::spatial::control::{ComputedTorqueConfig, SpatialCommand, SpatialComputedTorque};
+use crate::spatial::controller::{SpatialController, SpatialControllerConfig};
 use crate::spatial::hydrodynamics::{HydroParams, OceanCurrent};
 use crate::spatial::joint_drive::JointDrive;
 use crate::spatial::model::SpatialModel;
 use crate::spatial::plant::{PlantConfig, SpatialPlant, DEFAULT_DT};
 use crate::spatial::pose::VehiclePose;
-use crate::spatial::task_model::{pose_of, SpatialTaskKinematics, SpatialTaskSample, POSE_COORDS};
+use crate::spatial::task_model::{SpatialTaskKinematics, SpatialTaskSample, POSE_COORDS};
 use crate::spatial::trajectory::SpatialTrajectory;
-use crate::spatial::velocity_control::{
-    record_velocity_command, VelocityControlConfig, VelocityController,
-};
+use crate::spatial::velocity_control::VelocityControlConfig;
 pub use crate::spatial::velocity_control::{ControlLevel, JointServo};
 use crate::task_model::TaskModel;
 
@@ -181,12 +178,9 @@ impl std::fmt::Display for DynamicSummary {
 #[derive(Debug, Clone)]
 pub struct SpatialClosedLoop {
     model: SpatialModel,
-    reference: ReferenceGenerator<SpatialModel>,
+    controller: SpatialController,
     trajectory: SpatialTrajectory,
     attitude: [f64; 4],
-    controller: SpatialComputedTorque,
-    velocity: Option<VelocityController>,
-    record: SpatialCommand,
     plant: SpatialPlant,
     period: f64,
     substeps: usize,
@@ -194,13 +188,7 @@ pub struct SpatialClosedLoop {
     start: VehiclePose,
     tick: u64,
     kin: SpatialTaskKinematics,
-    // Per-tick buffers.
     x: Vec<f64>,
-    v_d: Vec<f64>,
-    v_prev: Vec<f64>,
-    a_d: Vec<f64>,
-    q_d: Vec<f64>,
-    info: StepInfo<SpatialTaskSample>,
     summary: DynamicSummary,
 }
 
@@ -248,21 +236,15 @@ impl SpatialClosedLoop {
         case.validate()?;
         let model = case.model.clone();
         let reference = ReferenceGenerator::new(case.resolver()?, case.integrator);
-        let velocity = match level {
-            ControlLevel::Torque => None,
-            ControlLevel::Velocity => Some(VelocityController::new(
-                &model,
-                hydro,
-                VelocityControlConfig {
-                    model_scale: controller.model_scale,
-                    allocation: controller.allocation,
-                    wrench_weights: controller.wrench_weights,
-                    ..velocity
-                },
-            )?),
-        };
-        let controller = SpatialComputedTorque::new(&model, Some(hydro), controller)?;
-        let record = controller.command().clone();
+        let controller = SpatialController::new(
+            reference,
+            hydro,
+            SpatialControllerConfig {
+                controller,
+                level,
+                velocity,
+            },
+        )?;
         let l = model.n_joints();
         let drive = match level {
             ControlLevel::Torque => JointDrive::Torque(vec![0.0; l]),
@@ -288,23 +270,14 @@ impl SpatialClosedLoop {
                 ..PlantConfig::at_rest(&model)
             },
         )?;
-        let nv = 6 + l;
         Ok(SpatialClosedLoop {
             trajectory: case.trajectory()?,
             attitude: case.start_attitude(),
             kin: model.kinematics(),
             x: vec![0.0; TaskModel::n_coords(&model)],
-            v_d: vec![0.0; nv],
-            v_prev: vec![0.0; nv],
-            a_d: vec![0.0; nv],
-            q_d: vec![0.0; l],
-            info: StepInfo::default(),
             summary: DynamicSummary::default(),
             model,
-            reference,
             controller,
-            velocity,
-            record,
             plant,
             period,
             substeps: substeps as usize,
@@ -324,14 +297,20 @@ impl SpatialClosedLoop {
         &self.plant
     }
 
-    /// The controller (its last command in [`SpatialComputedTorque::command`]).
+    /// The computed-torque law (its last command in
+    /// [`SpatialComputedTorque::command`] at the torque level).
     pub fn controller(&self) -> &SpatialComputedTorque {
+        self.controller.law()
+    }
+
+    /// The controller: reference generator, law and their memory.
+    pub fn spatial_controller(&self) -> &SpatialController {
         &self.controller
     }
 
     /// The reference generator.
     pub fn reference(&self) -> &ReferenceGenerator<SpatialModel> {
-        &self.reference
+        self.controller.reference()
     }
 
     /// The running figures.
@@ -360,60 +339,21 @@ impl SpatialClosedLoop {
         let t = self.time();
         let (tool, target) = self.tool_and_target();
         let (traj, att) = (&self.trajectory, self.attitude);
-        let measured = self.velocity.is_some();
-        self.info = self
-            .reference
-            .step(&self.x, measured, t, self.period, |s| {
-                traj.sample_pose(s, att)
-            })?;
-        let x_d = self.reference.state_at_start();
-        let zeta = self.reference.rate();
-        let pose_d = pose_of(x_d);
-        self.q_d.copy_from_slice(&x_d[POSE_COORDS..]);
-        self.v_d.fill(0.0);
-        let u = self.model.n_vehicle();
-        for (k, d) in self.model.dofs().iter().enumerate() {
-            self.v_d[d.index()] = zeta[k];
-        }
-        self.v_d[6..].copy_from_slice(&zeta[u..]);
-        for i in 0..self.v_d.len() {
-            self.a_d[i] = if self.tick == 0 {
-                0.0
-            } else {
-                (self.v_d[i] - self.v_prev[i]) / self.period
-            };
-        }
-        self.v_prev.copy_from_slice(&self.v_d);
         let pose = *self.plant.pose();
-        let state = SpatialState {
-            pose: &pose,
-            q: self.plant.q(),
-            v: self.plant.v(),
-        };
-        let reference = SpatialState {
-            pose: &pose_d,
-            q: &self.q_d,
-            v: &self.v_d,
-        };
-        let cmd = match &mut self.velocity {
-            None => {
-                let cmd = self.controller.step(t, &state, &reference, &self.a_d)?;
-                self.plant.set_thrust_command(cmd.thrust())?;
-                self.plant.set_joint_command(&cmd.joint_torque)?;
-                cmd
-            }
-            Some(vc) => {
-                let v = self.plant.v();
-                let vcmd = vc.step(self.period, &pose, &v[..6], &self.v_d[..6], &self.a_d[..6])?;
-                record_velocity_command(&mut self.record, vcmd, v, &self.v_d, &self.a_d);
-                self.plant.set_thrust_command(&vcmd.allocation.thrust)?;
-                self.plant.set_joint_command(&self.v_d[6..])?;
-                &self.record
-            }
-        };
+        let cmd = self.controller.tick(
+            t,
+            self.period,
+            &pose,
+            self.plant.q(),
+            self.plant.v(),
+            |s| traj.sample_pose(s, att),
+        )?;
+        self.plant.set_thrust_command(cmd.thrust())?;
+        self.plant
+            .set_joint_command(self.controller.joint_command())?;
         update_figures(
             &mut self.summary,
-            cmd,
+            self.controller.command(),
             self.plant.v(),
             (t, self.period, self.in_reach_time),
             (&tool, &target),
@@ -426,15 +366,12 @@ impl SpatialClosedLoop {
         let f = &mut self.summary;
         f.duration = self.tick as f64 * self.period;
         f.actuator_work = self.plant.actuator_work();
-        Ok(match self.velocity {
-            None => self.controller.command(),
-            Some(_) => &self.record,
-        })
+        Ok(self.controller.command())
     }
 
     /// The resolver's step information of the last tick.
     pub fn last_step(&self) -> &StepInfo<SpatialTaskSample> {
-        &self.info
+        self.controller.last_step()
     }
 
     /// Run `duration` (s) of ticks and record one row per tick.
