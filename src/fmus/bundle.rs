@@ -44,8 +44,7 @@ use crate::fmi::package::{build_fmu, default_library};
 use crate::fmi::structure::Structure;
 use crate::planar::PlanarModel;
 
-use super::dynamic_parameters::COMPONENT_UNITS;
-use super::system_structure::{osp, pack_ssp, ssd, Component, Experiment};
+use super::system_structure::{Component, Experiment, PLANAR_LOOP};
 use super::{controller, plant, whole_loop, ArmStructure};
 
 /// Communication step of the composed loop in the structure files (s).
@@ -146,22 +145,16 @@ pub fn build_all(
     let c = fmu(controller::MODEL_IDENTIFIER, None)?;
     let p = fmu(plant::MODEL_IDENTIFIER, None)?;
     let comps = components(arm)?;
-    let exp = loop_experiment();
-    let ssp = dir.join(SSP_FILE);
-    let text = ssd("urvm_loop", &comps, OBSERVED, COMPONENT_UNITS, &exp)?;
-    pack_ssp(&ssp, &text, &[&c, &p])?;
-    files.push((ssp.clone(), size(&ssp)?, None));
-    let od = dir.join(OSP_DIR);
-    std::fs::create_dir_all(&od).map_err(|e| io(&format!("creating {}", od.display()), e))?;
-    for f in [&c, &p] {
-        let to = od.join(f.file_name().expect("an FMU file name"));
-        std::fs::copy(f, &to).map_err(|e| io(&format!("copying {}", f.display()), e))?;
-        files.push((to.clone(), size(&to)?, None));
+    for f in super::spatial_systems::write_system(
+        dir,
+        ("urvm_loop", PLANAR_LOOP),
+        &comps,
+        &[&c, &p],
+        OBSERVED,
+        &loop_experiment(),
+    )? {
+        files.push((f.clone(), size(&f)?, None));
     }
-    let ox = od.join(OSP_FILE);
-    std::fs::write(&ox, osp(&comps, &exp)?)
-        .map_err(|e| io(&format!("writing {}", ox.display()), e))?;
-    files.push((ox.clone(), size(&ox)?, None));
     Ok(Bundle {
         files,
         model: arm.model.clone(),
@@ -180,6 +173,19 @@ pub fn build_spatial_controller(
     path: &Path,
     lib: &Path,
 ) -> Result<crate::fmi::package::Packed> {
+    let def = spatial_controller_definition(robot, tip, base, dofs, task)?;
+    build_fmu(def.as_ref(), path, lib)
+}
+
+/// The kinematic spatial controller's definition for the URDF `robot` (arm
+/// to `tip` from `base`, the commanded `dofs`, the `task`).
+pub fn spatial_controller_definition(
+    robot: &Path,
+    tip: &str,
+    base: Option<&str>,
+    dofs: crate::spatial::VehicleDofs,
+    task: crate::spatial::SpatialTask,
+) -> Result<Box<dyn ModelDefinition>> {
     let text = std::fs::read_to_string(robot)
         .map_err(|e| io(&format!("reading {}", robot.display()), e))?;
     let name = robot
@@ -191,8 +197,7 @@ pub fn build_spatial_controller(
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     let s = super::spatial_controller::structure_for(name, &text, tip, base, dofs, task, dir);
-    let def = super::definition(&s).map_err(|e| Error::invalid("urvm fmu", e))?;
-    build_fmu(def.as_ref(), path, lib)
+    super::definition(&s).map_err(|e| Error::invalid("urvm fmu", e))
 }
 
 /// The parameter file of the spatial plant: `hydro` (`none`: no file), else
@@ -290,16 +295,18 @@ fn spatial_command(args: &[String], out: &mut dyn Write) -> Result<()> {
     });
     let lib = lib.unwrap_or_else(default_library);
     let hydro = plant_hydro_file(&robot, hydro.as_deref());
-    let p = build_spatial_controller(&robot, &tip, base.as_deref(), dofs, task, &path, &lib)?;
-    let plant_path = path.with_file_name(format!("{}.fmu", super::spatial_plant::MODEL_IDENTIFIER));
-    let q = build_spatial_plant(
+    let kinematic = spatial_controller_definition(&robot, &tip, base.as_deref(), dofs, task)?;
+    let p = build_fmu(kinematic.as_ref(), &path, &lib)?;
+    let fmu_beside = |id: &str| path.with_file_name(format!("{id}.fmu"));
+    let plant_path = fmu_beside(super::spatial_plant::MODEL_IDENTIFIER);
+    let plant = super::spatial_plant::SpatialPlantDefinition::from_paths(
         &robot,
         &tip,
         base.as_deref(),
         hydro.as_deref(),
-        &plant_path,
-        &lib,
-    )?;
+    )
+    .map_err(|e| Error::invalid("urvm fmu", e))?;
+    let q = build_fmu(&plant, &plant_path, &lib)?;
     writeln!(
         out,
         "robot {} (tip {tip}); plant parameters {}; binary {}",
@@ -310,7 +317,58 @@ fn spatial_command(args: &[String], out: &mut dyn Write) -> Result<()> {
         lib.display(),
     )
     .map_err(|e| io("output", e))?;
-    for p in [p, q] {
+    let mut packed = vec![p, q];
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let name_of = |p: &Path| {
+        p.file_name()
+            .and_then(|n| n.to_str())
+            .map(str::to_string)
+            .ok_or_else(|| Error::invalid("--out", "not a file name"))
+    };
+    let (c_name, p_name) = (name_of(&path)?, name_of(&plant_path)?);
+    let exp = super::spatial_systems::spatial_experiment();
+    let observed = super::spatial_systems::SPATIAL_OBSERVED;
+    let mut files = super::spatial_systems::write_system(
+        &dir,
+        (super::spatial_systems::VELOCITY_LOOP, VELOCITY_LOOP),
+        &super::spatial_systems::velocity_loop(kinematic.as_ref(), &c_name, &plant, &p_name)?,
+        &[&path, &plant_path],
+        observed,
+        &exp,
+    )?;
+    match &hydro {
+        Some(h) if plant.layout().n_thrusters > 0 => {
+            let id = super::spatial_torque_controller::MODEL_IDENTIFIER;
+            let torque = super::spatial_torque_controller::SpatialTorqueControllerDefinition::from_paths(
+                &robot,
+                h,
+                &tip,
+                base.as_deref(),
+                dofs,
+                task,
+            )
+            .map_err(|e| Error::invalid("urvm fmu", e))?;
+            let t_path = fmu_beside(id);
+            packed.push(build_fmu(&torque, &t_path, &lib)?);
+            files.extend(super::spatial_systems::write_system(
+                &dir,
+                (super::spatial_systems::TORQUE_LOOP, TORQUE_LOOP),
+                &super::spatial_systems::torque_loop(&torque, &name_of(&t_path)?, &plant, &p_name),
+                &[&t_path, &plant_path],
+                observed,
+                &exp,
+            )?);
+        }
+        _ => writeln!(
+            out,
+            "no thrusters in the plant's parameters: no torque-level controller"
+        )
+        .map_err(|e| io("output", e))?,
+    }
+    for p in packed {
         writeln!(
             out,
             "wrote {} ({} bytes, GUID {})",
@@ -320,8 +378,17 @@ fn spatial_command(args: &[String], out: &mut dyn Write) -> Result<()> {
         )
         .map_err(|e| io("output", e))?;
     }
+    for f in files {
+        writeln!(out, "wrote {} ({} bytes)", f.display(), size(&f)?)
+            .map_err(|e| io("output", e))?;
+    }
     Ok(())
 }
+
+/// The description of the kinematic spatial composition's system.
+const VELOCITY_LOOP: &str = "The spatial kinematic-level loop as a co-simulation: the URVM spatial controller (redundancy resolution, one tick per communication step) and the spatial plant with its joints on ideal velocity servos (joint_mode = velocity), wired by variable name; the body-velocity references have no receiver";
+/// The description of the torque-level spatial composition's system.
+const TORQUE_LOOP: &str = "Fig. 3 in 3-D as a co-simulation: the URVM spatial torque-level controller (resolver, spatial computed torque, thrust allocation; one tick per communication step) and the spatial plant (floating-base dynamics, hydrodynamics, thrusters), wired by variable name";
 
 /// `urvm fmu [--links L1,L2,..] [--r R] [--out-dir DIR] [--out FILE] [--lib PATH]`
 /// (`--out FILE`: the whole-loop FMU's path, the other files beside it); with

@@ -11,6 +11,7 @@
 //! | `urvm_plant` | [`plant`] | the URVM dynamics of Eq. 21 alone, driven by `tau_*` inputs |
 //! | `urvm_spatial_controller` | [`spatial_controller`] | the kinematic-level controller of a vehicle-arm system from URDF (velocity references out) |
 //! | `urvm_spatial_plant` | [`spatial_plant`] | the spatial vehicle-arm dynamics from URDF with hydrodynamics and thrusters, driven by thrust or a body wrench and joint torques or rates |
+//! | `urvm_spatial_torque_controller` | [`spatial_torque_controller`] | the torque-level controller of a vehicle-arm system from URDF (resolver, spatial computed torque, allocation; thrusts and joint efforts out) |
 //!
 //! [`bundle`] builds the three FMUs of one arm and the system structure files
 //! ([`system_structure`]) that wire the controller to the plant (`urvm fmu`).
@@ -39,6 +40,9 @@ pub mod plant;
 pub mod resolver_block;
 pub mod spatial_controller;
 pub mod spatial_plant;
+pub mod spatial_systems;
+pub mod spatial_torque_controller;
+mod spatial_variables;
 pub mod sub_steps;
 pub mod system_structure;
 pub mod whole_loop;
@@ -64,6 +68,9 @@ pub fn definition(structure: &Structure) -> Result<Box<dyn ModelDefinition>, Str
         spatial_plant::MODEL_IDENTIFIER => Ok(Box::new(
             spatial_plant::SpatialPlantDefinition::new(structure)?,
         )),
+        spatial_torque_controller::MODEL_IDENTIFIER => Ok(Box::new(
+            spatial_torque_controller::SpatialTorqueControllerDefinition::new(structure)?,
+        )),
         other => Err(format!(
             "the structure names model `{other}`, this library serves: {}",
             [
@@ -71,7 +78,8 @@ pub fn definition(structure: &Structure) -> Result<Box<dyn ModelDefinition>, Str
                 controller::MODEL_IDENTIFIER,
                 plant::MODEL_IDENTIFIER,
                 spatial_controller::MODEL_IDENTIFIER,
-                spatial_plant::MODEL_IDENTIFIER
+                spatial_plant::MODEL_IDENTIFIER,
+                spatial_torque_controller::MODEL_IDENTIFIER
             ]
             .join(", ")
         )),

@@ -40,7 +40,8 @@
 //!   thresholds tunable); defaults of [`crate::spatial::params`] (the spatial
 //!   case study's, for its 10 ms sample time).
 
-use super::resolver_block::{ResolverBlock, ResolverTexts};
+use super::resolver_block::ResolverBlock;
+use super::spatial_variables::{joint_unit, push_measurement_and_command, push_resolver_block};
 
 use crate::control_loop::Integrator;
 use crate::control_loop::{KinematicControlLoop, ReferenceSource};
@@ -49,16 +50,13 @@ use crate::fmi::model::{put_f64, put_f64s, Model, ModelDefinition, ModelInfo, St
 use crate::fmi::structure::Structure;
 use crate::fmi::variables::{Values, Variable, VariableTable};
 use crate::fmi::xml::{fnv1a, FNV_BASIS};
-use crate::resolver::{Resolver, ResolverParams, Scheme};
+use crate::resolver::{Resolver, ResolverParams};
 use crate::spatial::params::spatial_defaults;
-use crate::spatial::task_model::configuration;
 use crate::spatial::{
-    ArmSpec, Dof, JointKind, SpatialModel, SpatialTask, SpatialTaskSample, VehicleDofs, VehiclePose,
+    ArmSpec, Dof, SpatialModel, SpatialTask, SpatialTaskSample, VehicleDofs, VehiclePose,
 };
-use crate::task_model::TaskModel;
 
 use super::dynamic_parameters::COMPONENT_UNITS;
-use super::whole_loop::{Q_BOUND, V_BOUND};
 use super::{scheme_of, scheme_variable};
 
 /// `modelIdentifier` of the spatial controller FMU.
@@ -141,7 +139,7 @@ pub fn structure_for(
     Structure::new(MODEL_IDENTIFIER, &e).with_resources(dir)
 }
 
-fn parse_dofs(text: &str) -> std::result::Result<VehicleDofs, String> {
+pub(super) fn parse_dofs(text: &str) -> std::result::Result<VehicleDofs, String> {
     let mut dofs = Vec::new();
     for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let d = Dof::ALL
@@ -278,142 +276,12 @@ impl SpatialControllerDefinition {
     fn table(
         model: &SpatialModel,
     ) -> std::result::Result<(VariableTable, SpatialControllerLayout), String> {
-        let (m, u, l) = (model.task_rows(), model.n_vehicle(), model.n_joints());
-        let defaults = spatial_defaults(model, Scheme::DEFAULT);
+        let (m, l) = (model.task_rows(), model.n_joints());
         let mut t = VariableTable::new();
         let scheme = t.push(scheme_variable());
         let dofs: Vec<Dof> = model.dofs().iter().collect();
-        let joint_unit = |i: usize, rate: bool| match (model.joints()[i].kind, rate) {
-            (JointKind::Prismatic, false) => "m",
-            (JointKind::Prismatic, true) => "m/s",
-            (JointKind::Revolute, false) => "rad",
-            (JointKind::Revolute, true) => "rad/s",
-        };
-        let velocity_what = |i: usize| {
-            if i < u {
-                format!(
-                    "body velocity {} ({})",
-                    NU_NAMES[dofs[i].index()],
-                    dofs[i].name()
-                )
-            } else {
-                format!("joint {} ({})", i - u + 1, model.joints()[i - u].name)
-            }
-        };
-        let resolver = ResolverBlock::push(
-            &mut t,
-            &defaults,
-            &ResolverTexts {
-                winv: &|i| format!("Diagonal entry {} of W^-1 (Eq. 20), for the {}: larger values allow more of it", i + 1, velocity_what(i)),
-                kp: &|i| format!("Primary-task gain K_p row {} (tool {}, Eq. 16)", i + 1, if i < 3 { "position" } else { "attitude" }),
-                ks: &|i| format!("Secondary-task (station keeping, {}) gain K_s (Eq. 16)", dofs[i].name()),
-                rho_unit: "1",
-                rho_bar: "Activation threshold rho_bar of the shaping function k (Fig. 1) on rho of J_m,p (Sec. 5; units of the arm's reach to the power m); default the spatial case study's (Sec. 4's 1.3 scaled to the arm's best rho)",
-                rho_bar_min: 1e-12,
-            },
-        );
-        // Start values: vehicle at the origin, level, joints mid-range, the
-        // command at the tool there (at rest).
-        let x0 = configuration(&VehiclePose::default(), &model.mid_range());
-        let mut kin = model.kinematics();
-        model.update(&mut kin, &x0);
-        let mut ee = [0.0; 7];
-        model.end_effector(&kin, &mut ee);
-        let x = t.len() as u32;
-        for (i, name) in POSE_NAMES.iter().enumerate() {
-            let (unit, bound, what) = if i < 3 {
-                (
-                    "m",
-                    Q_BOUND[0],
-                    format!("Measured vehicle position {name} (NED)"),
-                )
-            } else {
-                ("1", 10.0, format!("Measured vehicle attitude quaternion {name} (body to NED, scalar first; normalised on entry, not zero)"))
-            };
-            t.push(
-                Variable::real(format!("vehicle.{name}"), unit, what)
-                    .input(x0[i])
-                    .range(-bound, bound),
-            );
-        }
-        for i in 0..l {
-            t.push(
-                Variable::real(
-                    format!("arm.q[{}]", i + 1),
-                    joint_unit(i, false),
-                    format!(
-                        "Measured position of joint {} ({})",
-                        i + 1,
-                        model.joints()[i].name
-                    ),
-                )
-                .input(x0[7 + i])
-                .range(-Q_BOUND[1], Q_BOUND[1]),
-            );
-        }
-        let cmd = t.len() as u32;
-        let mut cmds: Vec<(&str, &'static str, f64, f64, &str)> = vec![
-            (
-                "cmd.x",
-                "m",
-                ee[0],
-                Q_BOUND[0],
-                "Pilot's tool position command x (NED)",
-            ),
-            (
-                "cmd.y",
-                "m",
-                ee[1],
-                Q_BOUND[0],
-                "Pilot's tool position command y (NED)",
-            ),
-            (
-                "cmd.z",
-                "m",
-                ee[2],
-                Q_BOUND[0],
-                "Pilot's tool position command z (NED)",
-            ),
-            (
-                "cmd.vx",
-                "m/s",
-                0.0,
-                V_BOUND,
-                "Pilot's tool velocity command x (NED)",
-            ),
-            (
-                "cmd.vy",
-                "m/s",
-                0.0,
-                V_BOUND,
-                "Pilot's tool velocity command y (NED)",
-            ),
-            (
-                "cmd.vz",
-                "m/s",
-                0.0,
-                V_BOUND,
-                "Pilot's tool velocity command z (NED)",
-            ),
-        ];
-        if m == 6 {
-            cmds.extend([
-                ("cmd.qw", "1", ee[3], 10.0, "Pilot's tool attitude command, quaternion w (tool to NED; normalised on use, not zero)"),
-                ("cmd.qx", "1", ee[4], 10.0, "Pilot's tool attitude command, quaternion x"),
-                ("cmd.qy", "1", ee[5], 10.0, "Pilot's tool attitude command, quaternion y"),
-                ("cmd.qz", "1", ee[6], 10.0, "Pilot's tool attitude command, quaternion z"),
-                ("cmd.wx", "rad/s", 0.0, V_BOUND, "Pilot's tool angular velocity command x (NED)"),
-                ("cmd.wy", "rad/s", 0.0, V_BOUND, "Pilot's tool angular velocity command y (NED)"),
-                ("cmd.wz", "rad/s", 0.0, V_BOUND, "Pilot's tool angular velocity command z (NED)"),
-            ]);
-        }
-        for (name, unit, start, bound, what) in cmds {
-            t.push(
-                Variable::real(name, unit, what)
-                    .input(start)
-                    .range(-bound, bound),
-            );
-        }
+        let resolver = push_resolver_block(&mut t, model);
+        let (x, cmd) = push_measurement_and_command(&mut t, model);
         let zeta_ref = t.len() as u32;
         for d in &dofs {
             let unit = if d.is_angular() { "rad/s" } else { "m/s" };
@@ -430,7 +298,7 @@ impl SpatialControllerDefinition {
             t.push(
                 Variable::real(
                     format!("arm.dq_ref[{}]", i + 1),
-                    joint_unit(i, true),
+                    joint_unit(model, i, true),
                     format!("Joint-rate reference of joint {} of the last tick", i + 1),
                 )
                 .output(&[]),
@@ -452,7 +320,7 @@ impl SpatialControllerDefinition {
             t.push(
                 Variable::real(
                     format!("arm.q_ref[{}]", i + 1),
-                    joint_unit(i, false),
+                    joint_unit(model, i, false),
                     format!(
                         "Reference configuration x_d(t_k) of the last tick: joint {}",
                         i + 1

@@ -129,6 +129,26 @@ impl Component {
             ports,
         }
     }
+
+    /// The component with the start value of its parameter `name` replaced
+    /// by `start` (as modelDescription.xml would write it: a String
+    /// parameter's text), e.g. the spatial plant's `joint_mode = velocity`
+    /// in the composition with the kinematic controller. Refuses a name that
+    /// is not one of its parameters.
+    pub fn with_start(mut self, name: &str, start: &str) -> Result<Component> {
+        let port = self
+            .ports
+            .iter_mut()
+            .find(|p| p.kind == PortKind::Parameter && p.name == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "system structure",
+                    format!("{} has no parameter `{name}`", self.name),
+                )
+            })?;
+        port.start = Some(start.to_string());
+        Ok(self)
+    }
 }
 
 /// A connection `from.output -> to.input`.
@@ -196,12 +216,17 @@ pub struct Experiment {
     pub step: f64,
 }
 
+/// The description of the planar loop's system (Fig. 3 with Eq. 21).
+pub const PLANAR_LOOP: &str = "Fig. 3 as a co-simulation: the URVM controller (resolver and computed torque, one tick per communication step) and the URVM plant (Eq. 21), wired by variable name";
+
 /// The text of `SystemStructure.ssd` (SSP 1.0) for `components` in a system
-/// named `name`; the FMUs are referenced as `resources/<fmu>`. Connectors
-/// are declared for the wired inputs and outputs and for the outputs listed
-/// in `observed` (`component.variable`), so that a master records them.
+/// named `name` described by `description`; the FMUs are referenced as
+/// `resources/<fmu>`. Connectors are declared for the wired inputs and
+/// outputs and for the outputs listed in `observed` (`component.variable`),
+/// so that a master records them.
 pub fn ssd(
     name: &str,
+    description: &str,
     components: &[Component],
     observed: &[&str],
     units: &[UnitDef],
@@ -219,7 +244,7 @@ pub fn ssd(
   <ssd:System name="{n}" description="{d}">"#,
         n = esc(name),
         v = env!("CARGO_PKG_VERSION"),
-        d = esc("Fig. 3 as a co-simulation: the URVM controller (resolver and computed torque, one tick per communication step) and the URVM plant (Eq. 21), wired by variable name"),
+        d = esc(description),
     );
     // System-level parameter set with hierarchical names.
     let _ = writeln!(
