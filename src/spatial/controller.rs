@@ -406,16 +406,22 @@ mod tests {
             buf.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
             again.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
         );
-        for k in 5..10 {
+        for k in 5..30 {
             let t = 0.01 * k as f64;
+            v[0] = 0.01 * k as f64;
+            v[5] = 0.02 * (k as f64).sin();
             let ca = a
                 .tick(t, 0.01, &pose, &q, &v, |s| traj.sample_pose(s, att))
                 .unwrap()
                 .clone();
             let cb = b
                 .tick(t, 0.01, &pose, &q, &v, |s| traj.sample_pose(s, att))
-                .unwrap();
-            assert_eq!(&ca, cb, "tick {k}");
+                .unwrap()
+                .clone();
+            assert_eq!(a.reference.state(), b.reference.state(), "tick {k} reference");
+            assert_eq!(a.reference.resolver().memory(), b.reference.resolver().memory(), "tick {k} memory");
+            assert_eq!(ca.demand, cb.demand, "tick {k} demand");
+            assert_eq!(ca, cb, "tick {k}");
         }
         let mut bad = buf.clone();
         bad[0] = 1.0;
