@@ -201,7 +201,9 @@ fn every_measured_input_and_actuator_is_wired_by_name() {
 }
 
 /// The composed loop equals the monolithic loop of the same delay (measured:
-/// bit for bit), and it does move the tool to the command.
+/// 1.0e-14 over 300 steps, from the rounding of the host's communication
+/// points `t += h`, which the controller's `h = t_k+1 - t_k` and the plant's
+/// sub-step grid see), and it does move the vehicle.
 #[test]
 fn composed_loop_equals_the_monolithic_sampled_loop_with_one_step_of_delay() {
     if !fmu_host::supported() {

@@ -521,7 +521,12 @@ const FMU_HELP: &str = "  urvm fmu [--links 1,1,1] [--r 1] [--out-dir fmu] [--ou
       body-velocity and joint-rate references out), and beside it urvm_spatial_plant.fmu
       (the spatial dynamics: thrust or a body wrench, joint torques or rates and the current
       in; pose, twist, joints, tool pose, thrusts, energy out) in the fluid of --hydro
-      (default STEM.hydro.xml beside STEM.urdf if present; none: in vacuum)";
+      (default STEM.hydro.xml beside STEM.urdf if present; none: in vacuum); with thrusters
+      in that file also urvm_spatial_torque_controller.fmu (the torque level: measured pose,
+      twist and joints in; thrust[k] and arm.tau[i] out); and the compositions wired by
+      name as urvm_spatial_velocity_loop.ssp, urvm_spatial_velocity_loop_osp/ (kinematic
+      controller + plant, joint_mode = velocity) and urvm_spatial_torque_loop.ssp,
+      urvm_spatial_torque_loop_osp/ (torque-level controller + plant)";
 
 const HELP_HELP: &str = "  urvm help [COMMAND]   (also urvm --help, urvm -h; urvm --version)
       this help, or the help of COMMAND";

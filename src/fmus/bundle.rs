@@ -33,7 +33,14 @@
 //! without it, `STEM.hydro.xml` beside `STEM.urdf` if there is one (the
 //! shipped `robots/bluerov2_heavy_alpha5.hydro.xml` for the reference
 //! robot), else none; `--hydro none`: none. Without a parameter file the
-//! plant is in vacuum.
+//! plant is in vacuum. With thrusters in the parameter file it also writes
+//! `urvm_spatial_torque_controller.fmu` ([`super::spatial_torque_controller`],
+//! the same URDF and parameter file in its `resources/`), and in any case
+//! the structure files of the spatial compositions
+//! ([`super::spatial_systems`]): `urvm_spatial_velocity_loop.ssp` and
+//! `urvm_spatial_velocity_loop_osp/` (kinematic controller + plant), and with
+//! the torque-level controller `urvm_spatial_torque_loop.ssp` and
+//! `urvm_spatial_torque_loop_osp/`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
