@@ -51,7 +51,8 @@ use crate::fmi::package::{build_fmu, default_library};
 use crate::fmi::structure::Structure;
 use crate::planar::PlanarModel;
 
-use super::system_structure::{Component, Experiment, PLANAR_LOOP};
+use super::dynamic_parameters::COMPONENT_UNITS;
+use super::system_structure::{write_system, Component, Experiment, PLANAR_LOOP};
 use super::{controller, plant, whole_loop, ArmStructure};
 
 /// Communication step of the composed loop in the structure files (s).
@@ -63,8 +64,8 @@ pub const LOOP_STOP: f64 = 12.0;
 pub const SSP_FILE: &str = "urvm_loop.ssp";
 /// Folder of the OSP system structure (beside the FMUs it names).
 pub const OSP_DIR: &str = "urvm_loop_osp";
-/// The OSP system structure's file name (libcosim's convention).
-pub const OSP_FILE: &str = "OspSystemStructure.xml";
+/// The OSP system structure's file name.
+pub use super::system_structure::OSP_FILE;
 /// The outputs the SSP declares as connectors besides the wired ones, so that
 /// a master records them.
 pub const OBSERVED: &[&str] = &[
@@ -152,12 +153,13 @@ pub fn build_all(
     let c = fmu(controller::MODEL_IDENTIFIER, None)?;
     let p = fmu(plant::MODEL_IDENTIFIER, None)?;
     let comps = components(arm)?;
-    for f in super::spatial_systems::write_system(
+    for f in write_system(
         dir,
         ("urvm_loop", PLANAR_LOOP),
         &comps,
         &[&c, &p],
         OBSERVED,
+        COMPONENT_UNITS,
         &loop_experiment(),
     )? {
         files.push((f.clone(), size(&f)?, None));
@@ -338,34 +340,37 @@ fn spatial_command(args: &[String], out: &mut dyn Write) -> Result<()> {
     let (c_name, p_name) = (name_of(&path)?, name_of(&plant_path)?);
     let exp = super::spatial_systems::spatial_experiment();
     let observed = super::spatial_systems::SPATIAL_OBSERVED;
-    let mut files = super::spatial_systems::write_system(
+    let mut files = write_system(
         &dir,
         (super::spatial_systems::VELOCITY_LOOP, VELOCITY_LOOP),
         &super::spatial_systems::velocity_loop(kinematic.as_ref(), &c_name, &plant, &p_name)?,
         &[&path, &plant_path],
         observed,
+        COMPONENT_UNITS,
         &exp,
     )?;
     match &hydro {
         Some(h) if plant.layout().n_thrusters > 0 => {
             let id = super::spatial_torque_controller::MODEL_IDENTIFIER;
-            let torque = super::spatial_torque_controller::SpatialTorqueControllerDefinition::from_paths(
-                &robot,
-                h,
-                &tip,
-                base.as_deref(),
-                dofs,
-                task,
-            )
-            .map_err(|e| Error::invalid("urvm fmu", e))?;
+            let torque =
+                super::spatial_torque_controller::SpatialTorqueControllerDefinition::from_paths(
+                    &robot,
+                    h,
+                    &tip,
+                    base.as_deref(),
+                    dofs,
+                    task,
+                )
+                .map_err(|e| Error::invalid("urvm fmu", e))?;
             let t_path = fmu_beside(id);
             packed.push(build_fmu(&torque, &t_path, &lib)?);
-            files.extend(super::spatial_systems::write_system(
+            files.extend(write_system(
                 &dir,
                 (super::spatial_systems::TORQUE_LOOP, TORQUE_LOOP),
                 &super::spatial_systems::torque_loop(&torque, &name_of(&t_path)?, &plant, &p_name),
                 &[&t_path, &plant_path],
                 observed,
+                COMPONENT_UNITS,
                 &exp,
             )?);
         }

@@ -41,7 +41,9 @@
 //!   case study's, for its 10 ms sample time).
 
 use super::resolver_block::ResolverBlock;
-use super::spatial_variables::{joint_unit, push_measurement_and_command, push_resolver_block};
+use super::spatial_variables::{
+    joint_unit, push_measurement_and_command, push_resolver_block, NU_NAMES, POSE_NAMES,
+};
 
 use crate::control_loop::Integrator;
 use crate::control_loop::{KinematicControlLoop, ReferenceSource};
@@ -201,9 +203,6 @@ pub(super) fn read_resource(
     }
     Ok(Some((name.to_string(), text)))
 }
-
-pub(super) const NU_NAMES: [&str; 6] = ["u", "v", "w", "p", "q", "r"];
-pub(super) const POSE_NAMES: [&str; 7] = ["x", "y", "z", "qw", "qx", "qy", "qz"];
 
 impl SpatialControllerDefinition {
     /// The controller of the URDF system `structure` names.

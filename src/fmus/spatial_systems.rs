@@ -12,13 +12,10 @@
 //! `cmd.*` and the current are left at their start values (set them as
 //! initial values in the master).
 
-use std::path::{Path, PathBuf};
-
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::fmi::model::ModelDefinition;
 
-use super::dynamic_parameters::COMPONENT_UNITS;
-use super::system_structure::{osp, pack_ssp, ssd, Component, Experiment};
+use super::system_structure::{Component, Experiment};
 
 /// The torque-level composition's name (`NAME.ssp`, `NAME_osp/`).
 pub const TORQUE_LOOP: &str = "urvm_spatial_torque_loop";
@@ -76,39 +73,4 @@ pub fn velocity_loop(
         Component::of("controller", c_fmu, c),
         Component::of("plant", p_fmu, p).with_start("joint_mode", "velocity")?,
     ])
-}
-
-fn io(what: &str, e: impl std::fmt::Display) -> Error {
-    Error::invalid("urvm fmu", format!("{what}: {e}"))
-}
-
-/// Write the system `name` of `components` (their FMUs `fmus`, in the
-/// components' order) into `dir`: `name.ssp` (the SSD and the FMUs) and
-/// `name_osp/` (the FMUs' copies beside `OspSystemStructure.xml`). Returns
-/// the files written.
-pub fn write_system(
-    dir: &Path,
-    (name, description): (&str, &str),
-    components: &[Component],
-    fmus: &[&Path],
-    observed: &[&str],
-    exp: &Experiment,
-) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
-    let ssp = dir.join(format!("{name}.ssp"));
-    let text = ssd(name, description, components, observed, COMPONENT_UNITS, exp)?;
-    pack_ssp(&ssp, &text, fmus)?;
-    files.push(ssp);
-    let od = dir.join(format!("{name}_osp"));
-    std::fs::create_dir_all(&od).map_err(|e| io(&format!("creating {}", od.display()), e))?;
-    for f in fmus {
-        let to = od.join(f.file_name().ok_or_else(|| io("FMU path", f.display()))?);
-        std::fs::copy(f, &to).map_err(|e| io(&format!("copying {}", f.display()), e))?;
-        files.push(to);
-    }
-    let ox = od.join(super::bundle::OSP_FILE);
-    std::fs::write(&ox, osp(components, exp)?)
-        .map_err(|e| io(&format!("writing {}", ox.display()), e))?;
-    files.push(ox);
-    Ok(files)
 }

@@ -5,7 +5,6 @@
 //! command `cmd.*`.
 
 use super::resolver_block::{ResolverBlock, ResolverTexts};
-use super::spatial_controller::{NU_NAMES, POSE_NAMES};
 use super::whole_loop::{Q_BOUND, V_BOUND};
 use crate::fmi::variables::{Variable, VariableTable};
 use crate::resolver::Scheme;
@@ -13,6 +12,11 @@ use crate::spatial::params::spatial_defaults;
 use crate::spatial::task_model::configuration;
 use crate::spatial::{Dof, JointKind, SpatialModel, VehiclePose};
 use crate::task_model::TaskModel;
+
+/// The names of the body twist's components `nu.*` (Fossen's).
+pub(super) const NU_NAMES: [&str; 6] = ["u", "v", "w", "p", "q", "r"];
+/// The names of the pose's coordinates `vehicle.*` (position, quaternion).
+pub(super) const POSE_NAMES: [&str; 7] = ["x", "y", "z", "qw", "qx", "qy", "qz"];
 
 /// The unit of joint `i`'s position (or rate) of `model`.
 pub(super) fn joint_unit(model: &SpatialModel, i: usize, rate: bool) -> &'static str {
@@ -58,7 +62,10 @@ pub(super) fn push_resolver_block(t: &mut VariableTable, model: &SpatialModel) -
 /// Push the measured configuration (`vehicle.x` ... `vehicle.qz`,
 /// `arm.q[1..l]`) and the pilot's command (`cmd.*`) inputs of `model`;
 /// returns their first value references.
-pub(super) fn push_measurement_and_command(t: &mut VariableTable, model: &SpatialModel) -> (u32, u32) {
+pub(super) fn push_measurement_and_command(
+    t: &mut VariableTable,
+    model: &SpatialModel,
+) -> (u32, u32) {
     let (m, l) = (model.task_rows(), model.n_joints());
     // Start values: vehicle at the origin, level, joints mid-range, the
     // command at the tool there (at rest).

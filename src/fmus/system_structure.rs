@@ -28,7 +28,7 @@
 
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::fmi::model::ModelDefinition;
@@ -431,6 +431,9 @@ pub fn osp(components: &[Component], exp: &Experiment) -> Result<String> {
     Ok(x)
 }
 
+/// The OSP system structure's file name (libcosim's convention).
+pub const OSP_FILE: &str = "OspSystemStructure.xml";
+
 fn io(what: &str, e: impl std::fmt::Display) -> Error {
     Error::invalid("system structure", format!("{what}: {e}"))
 }
@@ -466,6 +469,38 @@ pub fn pack_ssp(out: &Path, ssd: &str, fmus: &[&Path]) -> Result<()> {
     }
     z.finish().map_err(zerr)?;
     Ok(())
+}
+
+/// Write the system `name` of `components` (their FMUs `fmus`, in the
+/// components' order) into `dir`: `name.ssp` (the SSD and the FMUs) and
+/// `name_osp/` (the FMUs' copies beside [`OSP_FILE`]), the units' definitions
+/// from `units`. Returns the files written.
+pub fn write_system(
+    dir: &Path,
+    (name, description): (&str, &str),
+    components: &[Component],
+    fmus: &[&Path],
+    observed: &[&str],
+    units: &[UnitDef],
+    exp: &Experiment,
+) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let ssp = dir.join(format!("{name}.ssp"));
+    let text = ssd(name, description, components, observed, units, exp)?;
+    pack_ssp(&ssp, &text, fmus)?;
+    files.push(ssp);
+    let od = dir.join(format!("{name}_osp"));
+    std::fs::create_dir_all(&od).map_err(|e| io(&format!("creating {}", od.display()), e))?;
+    for f in fmus {
+        let to = od.join(f.file_name().ok_or_else(|| io("FMU path", f.display()))?);
+        std::fs::copy(f, &to).map_err(|e| io(&format!("copying {}", f.display()), e))?;
+        files.push(to);
+    }
+    let ox = od.join(OSP_FILE);
+    std::fs::write(&ox, osp(components, exp)?)
+        .map_err(|e| io(&format!("writing {}", ox.display()), e))?;
+    files.push(ox);
+    Ok(files)
 }
 
 #[cfg(test)]

@@ -340,14 +340,11 @@ impl SpatialClosedLoop {
         let (tool, target) = self.tool_and_target();
         let (traj, att) = (&self.trajectory, self.attitude);
         let pose = *self.plant.pose();
-        let cmd = self.controller.tick(
-            t,
-            self.period,
-            &pose,
-            self.plant.q(),
-            self.plant.v(),
-            |s| traj.sample_pose(s, att),
-        )?;
+        let cmd =
+            self.controller
+                .tick(t, self.period, &pose, self.plant.q(), self.plant.v(), |s| {
+                    traj.sample_pose(s, att)
+                })?;
         self.plant.set_thrust_command(cmd.thrust())?;
         self.plant
             .set_joint_command(self.controller.joint_command())?;

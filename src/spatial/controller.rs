@@ -210,8 +210,7 @@ impl SpatialController {
     /// measured configuration from `target` (`{n}`, m). Does not allocate.
     pub fn tool_error(&mut self, target: &[f64; 3]) -> f64 {
         let pose = pose_of(&self.x);
-        self.kin
-            .update(&self.model, &pose, &self.x[POSE_COORDS..]);
+        self.kin.update(&self.model, &pose, &self.x[POSE_COORDS..]);
         let p = self.kin.tool_position();
         (0..3)
             .map(|k| (target[k] - p[k]).powi(2))
@@ -337,7 +336,12 @@ impl SpatialController {
         let rate = r.take(n);
         let ticked = r.flag("the ticked flag")?;
         let v_prev = r.take(nv);
-        if !state.iter().chain(rate).chain(v_prev).all(|v| v.is_finite()) {
+        if !state
+            .iter()
+            .chain(rate)
+            .chain(v_prev)
+            .all(|v| v.is_finite())
+        {
             return Err(invalid_memory("a reference vector", "is not finite"));
         }
         let memory = read_resolver_memory::<VehiclePose>(&mut r)?;
@@ -418,8 +422,16 @@ mod tests {
                 .tick(t, 0.01, &pose, &q, &v, |s| traj.sample_pose(s, att))
                 .unwrap()
                 .clone();
-            assert_eq!(a.reference.state(), b.reference.state(), "tick {k} reference");
-            assert_eq!(a.reference.resolver().memory(), b.reference.resolver().memory(), "tick {k} memory");
+            assert_eq!(
+                a.reference.state(),
+                b.reference.state(),
+                "tick {k} reference"
+            );
+            assert_eq!(
+                a.reference.resolver().memory(),
+                b.reference.resolver().memory(),
+                "tick {k} memory"
+            );
             assert_eq!(ca.demand, cb.demand, "tick {k} demand");
             assert_eq!(ca, cb, "tick {k}");
         }

@@ -7,7 +7,7 @@ use crate::spatial::hydrodynamics::HydroParams;
 use crate::spatial::{JointKind, SpatialModel};
 
 use super::super::dynamic_parameters::COMPONENT_UNITS;
-use super::super::spatial_controller::{NU_NAMES, POSE_NAMES};
+use super::super::spatial_variables::{NU_NAMES, POSE_NAMES};
 use super::super::whole_loop::{F_BOUND, Q_BOUND, V_BOUND};
 use super::{HydroBlock, SpatialPlantLayout, JOINT_MODES, THRUST_MODES};
 

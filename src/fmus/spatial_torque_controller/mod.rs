@@ -182,8 +182,9 @@ impl SpatialTorqueControllerDefinition {
     pub fn new(structure: &Structure) -> std::result::Result<Self, String> {
         let urdf =
             read_resource(structure, "urdf")?.ok_or("the structure has no `urdf = FILE` entry")?;
-        let hydro = read_resource(structure, "hydro")?
-            .ok_or("the structure has no `hydro = FILE` entry (the controller needs the thrusters)")?;
+        let hydro = read_resource(structure, "hydro")?.ok_or(
+            "the structure has no `hydro = FILE` entry (the controller needs the thrusters)",
+        )?;
         Self::from_files(structure, urdf, hydro)
     }
 

@@ -76,7 +76,10 @@ pub struct SpatialTorqueControllerModel {
 }
 
 impl SpatialTorqueControllerModel {
-    pub(super) fn new(layout: SpatialTorqueControllerLayout, controller: SpatialController) -> Self {
+    pub(super) fn new(
+        layout: SpatialTorqueControllerLayout,
+        controller: SpatialController,
+    ) -> Self {
         let params = controller.reference().resolver().params().clone();
         let nv = 6 + layout.n_joints;
         SpatialTorqueControllerModel {
@@ -122,7 +125,8 @@ impl Model for SpatialTorqueControllerModel {
         let eta: [f64; POSE_COORDS] = values.block(l.x);
         let mut att = [eta[3], eta[4], eta[5], eta[6]];
         VehiclePose::normalize_quaternion(&mut att, "vehicle.qw")?;
-        let pose = VehiclePose::from_eta(&[eta[0], eta[1], eta[2], att[0], att[1], att[2], att[3]])?;
+        let pose =
+            VehiclePose::from_eta(&[eta[0], eta[1], eta[2], att[0], att[1], att[2], att[3]])?;
         self.q
             .copy_from_slice(values.slice(l.x + POSE_COORDS as u32, l.n_joints));
         let nv = self.v.len();
@@ -140,7 +144,15 @@ impl Model for SpatialTorqueControllerModel {
         let (sat, clip) = (c.saturated_thrusters() as f64, c.clipped_joints() as f64);
         let d = self.controller.last_step().diagnostics;
         let tool = self.controller.tool_error(&cmd.position);
-        self.outputs[n + nj..].copy_from_slice(&[sat, clip, werr, track, tool, d.rho, d.task_scale]);
+        self.outputs[n + nj..].copy_from_slice(&[
+            sat,
+            clip,
+            werr,
+            track,
+            tool,
+            d.rho,
+            d.task_scale,
+        ]);
         self.time = target;
         Ok(())
     }

@@ -107,7 +107,10 @@ fn the_models_ticks_are_the_controllers() {
         m.do_step(&values, target).unwrap();
         m.write_outputs(&mut out).unwrap();
         // The model's period is the communication step as the points give it.
-        let want = c.tick(t, target - t, &pose, &q, &v, |_| cmd).unwrap().clone();
+        let want = c
+            .tick(t, target - t, &pose, &q, &v, |_| cmd)
+            .unwrap()
+            .clone();
         t = target;
         assert_eq!(out.slice(l.outputs, 8), want.thrust());
         assert_eq!(out.slice(l.outputs + 8, 4), &want.joint_torque[..]);

@@ -7,9 +7,8 @@ use crate::spatial::{JointKind, SpatialModel};
 
 use super::super::dynamic_parameters::COMPONENT_UNITS;
 use super::super::scheme_variable;
-use super::super::spatial_controller::NU_NAMES;
 use super::super::spatial_variables::{
-    joint_unit, push_measurement_and_command, push_resolver_block,
+    joint_unit, push_measurement_and_command, push_resolver_block, NU_NAMES,
 };
 use super::super::whole_loop::V_BOUND;
 use super::{SpatialTorqueControllerLayout, ALLOCATIONS, N_DIAGNOSTICS};
@@ -18,7 +17,10 @@ use super::{SpatialTorqueControllerLayout, ALLOCATIONS, N_DIAGNOSTICS};
 fn row_what(model: &SpatialModel, i: usize) -> String {
     match i {
         0..=2 => format!("vehicle position {} (NED)", ["north", "east", "down"][i]),
-        3..=5 => format!("vehicle attitude about body {} (SO(3) error)", ["x", "y", "z"][i - 3]),
+        3..=5 => format!(
+            "vehicle attitude about body {} (SO(3) error)",
+            ["x", "y", "z"][i - 3]
+        ),
         _ => format!("joint {} ({})", i - 5, model.joints()[i - 6].name),
     }
 }
@@ -59,7 +61,11 @@ pub(super) fn table(
                 Variable::real(
                     format!("control.{name}[{}]", i + 1),
                     unit,
-                    format!("{what} of row {} of v = [nu; q']: {}", i + 1, row_what(model, i)),
+                    format!(
+                        "{what} of row {} of v = [nu; q']: {}",
+                        i + 1,
+                        row_what(model, i)
+                    ),
                 )
                 .param(start)
                 .range(1e-12, 1e12),
@@ -95,7 +101,9 @@ pub(super) fn table(
             Variable::real(
                 format!("nu.{n}"),
                 unit,
-                format!("Measured body twist {n} ({{b}}): the spatial plant's output of the same name"),
+                format!(
+                    "Measured body twist {n} ({{b}}): the spatial plant's output of the same name"
+                ),
             )
             .input(0.0)
             .range(-V_BOUND, V_BOUND),
@@ -106,7 +114,11 @@ pub(super) fn table(
             Variable::real(
                 format!("arm.dq[{}]", i + 1),
                 joint_unit(model, i, true),
-                format!("Measured rate of joint {} ({})", i + 1, model.joints()[i].name),
+                format!(
+                    "Measured rate of joint {} ({})",
+                    i + 1,
+                    model.joints()[i].name
+                ),
             )
             .input(0.0)
             .range(-V_BOUND, V_BOUND),
