@@ -106,6 +106,26 @@ def test_fmpy_validation_and_fmutool_check_pass(fmus):
         assert z.read("resources/bluerov2_heavy_alpha5.hydro.xml") == HYDRO.read_bytes()
 
 
+def test_the_ssp_files_carry_the_fmus_and_the_plants_modes(fmus):
+    """Each SSP holds its SSD and the two FMUs as packed; the velocity loop's
+    parameter set (and its OSP file) puts the plant's joints on the servos."""
+    import xml.etree.ElementTree as ET
+
+    ssv = "{http://ssp-standard.org/SSP1/SystemStructureParameterValues}"
+    for name, controller, joint_mode in (
+        ("urvm_spatial_torque_loop", TORQUE, "torque"),
+        ("urvm_spatial_velocity_loop", KINEMATIC, "velocity"),
+    ):
+        with zipfile.ZipFile(FMU_DIR / f"{name}.ssp") as z:
+            assert z.read(f"resources/{controller.name}") == controller.read_bytes()
+            assert z.read("resources/urvm_spatial_plant.fmu") == PLANT.read_bytes()
+            root = ET.fromstring(z.read("SystemStructure.ssd"))
+        params = {p.get("name"): p for p in root.iter(f"{ssv}Parameter")}
+        assert params["plant.joint_mode"].find(f"{ssv}String").get("value") == joint_mode
+        osp = (FMU_DIR / f"{name}_osp" / "OspSystemStructure.xml").read_text()
+        assert f'<InitialValue variable="joint_mode"><String value="{joint_mode}"/>' in osp
+
+
 def by_hand(command, tmp_path) -> np.ndarray:
     """The two FMUs stepped side by side in fmpy, the outputs exchanged after
     each step (libcosim's order); the plant's state after each step."""
