@@ -24,10 +24,10 @@ use urvm::fmus::spatial_plant::SpatialPlantDefinition;
 use urvm::fmus::spatial_torque_controller::SpatialTorqueControllerDefinition;
 use urvm::spatial::{SpatialTask, VehicleDofs};
 
-#[path = "../tests/common/fmu_host.rs"]
-mod fmu_host;
 #[path = "../tests/common/component_host.rs"]
 mod component_host;
+#[path = "../tests/common/fmu_host.rs"]
+mod fmu_host;
 
 use component_host::Component;
 

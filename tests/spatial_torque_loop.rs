@@ -97,14 +97,21 @@ fn command(c: &SpatialTorqueControllerDefinition) -> [f64; 3] {
 const STEPS: usize = 300;
 
 /// The composed loop: the plant's outputs after every step (and at 0).
-fn composed(c_def: &SpatialTorqueControllerDefinition, p_def: &SpatialPlantDefinition) -> Vec<Vec<f64>> {
+fn composed(
+    c_def: &SpatialTorqueControllerDefinition,
+    p_def: &SpatialPlantDefinition,
+) -> Vec<Vec<f64>> {
     let mut c = Component::new(c_def, "controller", 10.0);
     let mut p = Component::new(p_def, "plant", 10.0);
     let cmd_vr = c_def.layout().cmd;
     c.set_real(&[cmd_vr, cmd_vr + 1, cmd_vr + 2], &command(c_def));
     let (c_in, p_out) = wire(p_def, c_def);
     let (p_in, c_out) = wire(c_def, p_def);
-    assert_eq!(c_in.len(), 7 + 4 + 6 + 4, "the controller's measured inputs");
+    assert_eq!(
+        c_in.len(),
+        7 + 4 + 6 + 4,
+        "the controller's measured inputs"
+    );
     assert_eq!(p_in.len(), 8 + 4, "the plant's thrust and effort inputs");
     let mut state = vec![0.0; p_out.len()];
     let mut cmd = vec![0.0; c_out.len()];
@@ -168,7 +175,9 @@ fn monolithic(c_def: &SpatialTorqueControllerDefinition) -> Vec<Vec<f64>> {
         // The plant holds the previous tick's command over this period.
         plant.set_thrust_command(&thrust).unwrap();
         plant.set_joint_command(&tau).unwrap();
-        let c = ctl.tick(t, SPATIAL_STEP, &pose, &q, &v, |_| reference).unwrap();
+        let c = ctl
+            .tick(t, SPATIAL_STEP, &pose, &q, &v, |_| reference)
+            .unwrap();
         thrust.copy_from_slice(c.thrust());
         tau.copy_from_slice(&c.joint_torque);
         for _ in 0..10 {
@@ -193,7 +202,11 @@ fn every_measured_input_and_actuator_is_wired_by_name() {
         .map(|n| format!("plant->controller:vehicle.{n}"))
         .collect();
     want.extend((1..=4).map(|i| format!("plant->controller:arm.q[{i}]")));
-    want.extend(["u", "v", "w", "p", "q", "r"].iter().map(|n| format!("plant->controller:nu.{n}")));
+    want.extend(
+        ["u", "v", "w", "p", "q", "r"]
+            .iter()
+            .map(|n| format!("plant->controller:nu.{n}")),
+    );
     want.extend((1..=4).map(|i| format!("plant->controller:arm.dq[{i}]")));
     want.extend((1..=8).map(|k| format!("controller->plant:thrust[{k}]")));
     want.extend((1..=4).map(|i| format!("controller->plant:arm.tau[{i}]")));
@@ -224,7 +237,10 @@ fn composed_loop_equals_the_monolithic_sampled_loop_with_one_step_of_delay() {
     assert!(worst <= 1e-12, "{worst:e}");
     // The vehicle moved: the loop acts (the command is 0.2 m away).
     let (first, last) = (&a[0], &a[STEPS]);
-    let moved = (0..3).map(|k| (last[k] - first[k]).powi(2)).sum::<f64>().sqrt();
+    let moved = (0..3)
+        .map(|k| (last[k] - first[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
     assert!(moved > 1e-3, "the vehicle moved {moved} m");
 }
 
@@ -244,7 +260,10 @@ fn fmu_states_round_trip_bit_for_bit_and_bad_inputs_are_refused() {
     // A drifting measured state, so that every tick differs.
     let drive = |c: &mut Component, k: usize| {
         let s = k as f64 * 0.01;
-        c.set_real(&[l.x, l.x + 2, l.v, l.v + 5], &[0.01 * s, 0.02 * s.sin(), 0.05, 0.01]);
+        c.set_real(
+            &[l.x, l.x + 2, l.v, l.v + 5],
+            &[0.01 * s, 0.02 * s.sin(), 0.05, 0.01],
+        );
         c.do_step(SPATIAL_STEP);
     };
     for k in 0..20 {
@@ -265,7 +284,10 @@ fn fmu_states_round_trip_bit_for_bit_and_bad_inputs_are_refused() {
     let mut t = t_saved;
     for (i, k) in (20..40).enumerate() {
         let s = k as f64 * 0.01;
-        again.set_real(&[l.x, l.x + 2, l.v, l.v + 5], &[0.01 * s, 0.02 * s.sin(), 0.05, 0.01]);
+        again.set_real(
+            &[l.x, l.x + 2, l.v, l.v + 5],
+            &[0.01 * s, 0.02 * s.sin(), 0.05, 0.01],
+        );
         // SAFETY: a live instance.
         let st = unsafe { fmi2DoStep(again.raw(), t, SPATIAL_STEP, fmi2True) };
         assert_eq!(st, 0, "{}", fmu_host::last_message());
@@ -288,7 +310,11 @@ fn fmu_states_round_trip_bit_for_bit_and_bad_inputs_are_refused() {
     // SAFETY: a live instance; a NUL-terminated string.
     let st = unsafe { fmi2SetString(again.raw(), &l.allocation, 1, &p) };
     assert_ne!(st, 0);
-    assert!(fmu_host::last_message().contains("box-optimal"), "{}", fmu_host::last_message());
+    assert!(
+        fmu_host::last_message().contains("box-optimal"),
+        "{}",
+        fmu_host::last_message()
+    );
 }
 
 /// `fmi2SetReal` of the measured state, `fmi2DoStep` of 10 ms, `fmi2GetReal`

@@ -3,7 +3,10 @@
 //! `(x_d, zeta_d, zeta_d')`, spatial computed torque ("MC",
 //! [`SpatialComputedTorque`]) turns it into a body wrench and joint torques,
 //! the allocation into eight thrusts, and the [`SpatialPlant`] (engine,
-//! fluid, thrusters) moves under them.
+//! fluid, thrusters) moves under them. The controller's half (reference,
+//! law, allocation and their memory) is one [`SpatialController`], which
+//! the torque-level spatial controller FMU serves too; this loop composes it
+//! with the plant and keeps the record.
 //!
 //! # Timing
 //! A digital controller at the period `H` (default 10 ms, the spatial case
@@ -39,8 +42,8 @@
 //! runs under a kinematic controller: the resolver steps from the measured
 //! state at every tick (closed-loop inverse kinematics on the measurement),
 //! its body-twist reference `nu_ref = zeta_d[0..6]` goes to the
-//! [`VelocityController`] (PI with the vehicle's model feed-forward, then
-//! allocation; `nu_ref'` the backward difference), its joint-rate reference
+//! [`VelocityController`](crate::spatial::velocity_control::VelocityController)
+//! (PI with the vehicle's model feed-forward, then allocation; `nu_ref'` the backward difference), its joint-rate reference
 //! to the joints' PD velocity servos ([`JointDrive::VelocityPd`], gains
 //! [`SpatialClosedLoopConfig::joint_servo`]). The record's `error` rows are
 //! then the velocity errors `[nu_ref - nu; q'_ref - q']`, its joint torques
