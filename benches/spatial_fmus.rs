@@ -19,7 +19,6 @@ use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use urvm::fmi::model::ModelDefinition;
-use urvm::fmi::variables::Causality;
 use urvm::fmus::spatial_plant::SpatialPlantDefinition;
 use urvm::fmus::spatial_torque_controller::SpatialTorqueControllerDefinition;
 use urvm::spatial::{SpatialTask, VehicleDofs};
@@ -29,27 +28,10 @@ mod component_host;
 #[path = "../tests/common/fmu_host.rs"]
 mod fmu_host;
 
-use component_host::Component;
+use component_host::{wire, Component};
 
 const H: f64 = 0.01;
 const RUN_STEPS: usize = 300;
-
-fn wire(from: &dyn ModelDefinition, to: &dyn ModelDefinition) -> (Vec<u32>, Vec<u32>) {
-    let vars = |d: &dyn ModelDefinition, c: Causality| -> Vec<(String, u32)> {
-        d.variables()
-            .variables()
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.causality == c)
-            .map(|(i, v)| (v.name.clone(), i as u32))
-            .collect()
-    };
-    let outs = vars(from, Causality::Output);
-    vars(to, Causality::Input)
-        .into_iter()
-        .filter_map(|(n, i)| outs.iter().find(|(m, _)| *m == n).map(|(_, o)| (i, *o)))
-        .unzip()
-}
 
 struct Pair {
     c: Component,

@@ -23,12 +23,11 @@ mod fmu_states;
 
 use std::path::Path;
 
-use component_host::Component;
+use component_host::{wire, Component};
 use urvm::control_loop::{Integrator, ReferenceGenerator};
 use urvm::fmi::functions::{fmi2DoStep, fmi2SetReal, fmi2SetString};
 use urvm::fmi::model::ModelDefinition;
 use urvm::fmi::types::fmi2True;
-use urvm::fmi::variables::Causality;
 use urvm::fmus::spatial_plant::SpatialPlantDefinition;
 use urvm::fmus::spatial_systems::{torque_loop, SPATIAL_STEP};
 use urvm::fmus::spatial_torque_controller::SpatialTorqueControllerDefinition;
@@ -61,24 +60,6 @@ fn definitions() -> (SpatialTorqueControllerDefinition, SpatialPlantDefinition) 
     .unwrap();
     let p = SpatialPlantDefinition::from_paths(&urdf, "tool", None, Some(&hydro)).unwrap();
     (c, p)
-}
-
-/// `(input of to, output of from)` value references of the same name.
-fn wire(from: &dyn ModelDefinition, to: &dyn ModelDefinition) -> (Vec<u32>, Vec<u32>) {
-    let vars = |d: &dyn ModelDefinition, c: Causality| -> Vec<(String, u32)> {
-        d.variables()
-            .variables()
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.causality == c)
-            .map(|(i, v)| (v.name.clone(), i as u32))
-            .collect()
-    };
-    let outs = vars(from, Causality::Output);
-    vars(to, Causality::Input)
-        .into_iter()
-        .filter_map(|(n, i)| outs.iter().find(|(m, _)| *m == n).map(|(_, o)| (i, *o)))
-        .unzip()
 }
 
 /// The pilot's command: the tool 0.15 m forward, 0.1 m starboard and 0.1 m

@@ -42,7 +42,8 @@
 
 use super::resolver_block::ResolverBlock;
 use super::spatial_variables::{
-    joint_unit, push_measurement_and_command, push_resolver_block, NU_NAMES, POSE_NAMES,
+    joint_unit, pilot_command, push_measurement_and_command, push_resolver_block, NU_NAMES,
+    POSE_NAMES,
 };
 
 use crate::control_loop::Integrator;
@@ -155,6 +156,35 @@ pub(super) fn parse_dofs(text: &str) -> std::result::Result<VehicleDofs, String>
     VehicleDofs::new(&dofs).map_err(|e| format!("`dofs`: {e}"))
 }
 
+/// The spatial model of the URDF text `urdf` with the arm, the commanded
+/// DOFs and the task of `structure`'s keys `tip`, `base`, `dofs`, `task` (see
+/// the module docs).
+pub(super) fn model_of(
+    structure: &Structure,
+    urdf: &str,
+) -> std::result::Result<SpatialModel, String> {
+    let tip = structure
+        .get("tip")
+        .ok_or("the structure has no `tip = LINK`")?;
+    let mut spec = ArmSpec::new(tip);
+    if let Some(b) = structure.get("base") {
+        spec = spec.with_base(b);
+    }
+    let dofs = match structure.get("dofs") {
+        Some(t) => parse_dofs(t)?,
+        None => VehicleDofs::all(),
+    };
+    let task = match structure.get("task") {
+        None | Some("position") => SpatialTask::Position,
+        Some("pose") => SpatialTask::Pose,
+        Some(o) => return Err(format!("`task = {o}`: position or pose")),
+    };
+    Ok(SpatialModel::from_urdf_str(urdf, &spec)
+        .map_err(|e| e.to_string())?
+        .with_dofs(dofs)
+        .with_task(task))
+}
+
 /// Read the URDF that `structure` names (see the module docs).
 fn read_urdf(structure: &Structure) -> std::result::Result<(String, String), String> {
     read_resource(structure, "urdf")?
@@ -216,26 +246,8 @@ impl SpatialControllerDefinition {
             }
         }
         let (urdf_name, urdf) = read_urdf(structure)?;
-        let tip = structure
-            .get("tip")
-            .ok_or("the structure has no `tip = LINK`")?;
-        let mut spec = ArmSpec::new(tip);
-        if let Some(b) = structure.get("base") {
-            spec = spec.with_base(b);
-        }
-        let dofs = match structure.get("dofs") {
-            Some(t) => parse_dofs(t)?,
-            None => VehicleDofs::all(),
-        };
-        let task = match structure.get("task") {
-            None | Some("position") => SpatialTask::Position,
-            Some("pose") => SpatialTask::Pose,
-            Some(o) => return Err(format!("`task = {o}`: position or pose")),
-        };
-        let model = SpatialModel::from_urdf_str(&urdf, &spec)
-            .map_err(|e| e.to_string())?
-            .with_dofs(dofs)
-            .with_task(task);
+        let model = model_of(structure, &urdf)?;
+        let task = model.task();
         let (table, layout) = Self::table(&model)?;
         let info = ModelInfo {
             model_name: MODEL_IDENTIFIER.into(),
@@ -445,13 +457,7 @@ impl SpatialControllerModel {
     }
 
     fn command(&self, v: &Values) -> SpatialTaskSample {
-        let c = self.layout.cmd;
-        let mut s = SpatialTaskSample::position(v.block(c), v.block(c + 3));
-        if self.control.model().task_rows() == 6 {
-            s.orientation = v.block(c + 6);
-            s.angular_velocity = v.block(c + 10);
-        }
-        s
+        pilot_command(v, self.layout.cmd, self.control.model().task_rows())
     }
 }
 

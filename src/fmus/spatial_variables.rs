@@ -6,11 +6,11 @@
 
 use super::resolver_block::{ResolverBlock, ResolverTexts};
 use super::whole_loop::{Q_BOUND, V_BOUND};
-use crate::fmi::variables::{Variable, VariableTable};
+use crate::fmi::variables::{Values, Variable, VariableTable};
 use crate::resolver::Scheme;
 use crate::spatial::params::spatial_defaults;
 use crate::spatial::task_model::configuration;
-use crate::spatial::{Dof, JointKind, SpatialModel, VehiclePose};
+use crate::spatial::{Dof, JointKind, SpatialModel, SpatialTaskSample, VehiclePose};
 use crate::task_model::TaskModel;
 
 /// The names of the body twist's components `nu.*` (Fossen's).
@@ -170,4 +170,16 @@ pub(super) fn push_measurement_and_command(
         );
     }
     (x, cmd)
+}
+
+/// The pilot's command of the values `v`, its block from `first` (as
+/// [`push_measurement_and_command`] laid it out); the attitude and angular
+/// velocity only for a pose task (`task_rows == 6`).
+pub(super) fn pilot_command(v: &Values, first: u32, task_rows: usize) -> SpatialTaskSample {
+    let mut s = SpatialTaskSample::position(v.block(first), v.block(first + 3));
+    if task_rows == 6 {
+        s.orientation = v.block(first + 6);
+        s.angular_velocity = v.block(first + 10);
+    }
+    s
 }

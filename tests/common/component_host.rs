@@ -190,7 +190,7 @@ pub struct Loop {
 }
 
 /// `(input of to, output of from)` value references of equal names.
-fn wire(
+pub fn wire(
     from: &dyn ModelDefinition,
     to: &dyn ModelDefinition,
 ) -> (Vec<fmi2ValueReference>, Vec<fmi2ValueReference>) {

@@ -167,7 +167,7 @@ pub fn structure_for(
 }
 
 /// A file's name and text.
-fn file_text(path: &std::path::Path) -> std::result::Result<(String, String), String> {
+pub(super) fn file_text(path: &std::path::Path) -> std::result::Result<(String, String), String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let name = path

@@ -55,11 +55,12 @@ use crate::fmi::structure::Structure;
 use crate::fmi::variables::{Values, VariableTable};
 use crate::spatial::allocation::AllocationMethod;
 use crate::spatial::hydrodynamics::HydroParams;
-use crate::spatial::{ArmSpec, SpatialModel, SpatialTask, VehicleDofs};
+use crate::spatial::{SpatialModel, SpatialTask, VehicleDofs};
 
 use super::dynamic_parameters::COMPONENT_UNITS;
 use super::resolver_block::ResolverBlock;
-use super::spatial_controller::{parse_dofs, read_resource, urdf_hash};
+use super::spatial_controller::{model_of, read_resource, urdf_hash};
+use super::spatial_plant::file_text;
 
 mod model;
 #[cfg(test)]
@@ -166,17 +167,6 @@ pub fn structure_for(
     Structure::new(MODEL_IDENTIFIER, &e)
 }
 
-/// A file's name and text.
-fn file_text(path: &std::path::Path) -> std::result::Result<(String, String), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .ok_or_else(|| format!("{}: not a file name", path.display()))?;
-    Ok((name.to_string(), text))
-}
-
 impl SpatialTorqueControllerDefinition {
     /// The controller of the files `structure` names in its resources folder.
     pub fn new(structure: &Structure) -> std::result::Result<Self, String> {
@@ -216,26 +206,7 @@ impl SpatialTorqueControllerDefinition {
         if hydro.0 == urdf.0 {
             return Err("the URDF and the parameter file need different names".into());
         }
-        let tip = structure
-            .get("tip")
-            .ok_or("the structure has no `tip = LINK`")?;
-        let mut spec = ArmSpec::new(tip);
-        if let Some(b) = structure.get("base") {
-            spec = spec.with_base(b);
-        }
-        let dofs = match structure.get("dofs") {
-            Some(t) => parse_dofs(t)?,
-            None => VehicleDofs::all(),
-        };
-        let task = match structure.get("task") {
-            None | Some("position") => SpatialTask::Position,
-            Some("pose") => SpatialTask::Pose,
-            Some(o) => return Err(format!("`task = {o}`: position or pose")),
-        };
-        let model = SpatialModel::from_urdf_str(&urdf.1, &spec)
-            .map_err(|e| e.to_string())?
-            .with_dofs(dofs)
-            .with_task(task);
+        let model = model_of(structure, &urdf.1)?;
         let params =
             HydroParams::from_xml_str(&hydro.1).map_err(|e| format!("{}: {e}", hydro.0))?;
         let n_thrusters = params.thrusters.as_ref().map_or(0, |t| t.len());

@@ -16,6 +16,7 @@ use crate::spatial::velocity_control::{ControlLevel, VelocityControlConfig};
 use crate::spatial::{SpatialModel, SpatialTaskSample, VehiclePose, POSE_COORDS};
 
 use super::super::scheme_of;
+use super::super::spatial_variables::pilot_command;
 use super::{SpatialTorqueControllerLayout, ALLOCATION_METHODS, N_DIAGNOSTICS};
 
 /// The controller of the values `v` (parameters) for `model` in the fluid
@@ -101,13 +102,7 @@ impl SpatialTorqueControllerModel {
     }
 
     fn command(&self, v: &Values) -> SpatialTaskSample {
-        let c = self.layout.cmd;
-        let mut s = SpatialTaskSample::position(v.block(c), v.block(c + 3));
-        if self.controller.model().task_rows() == 6 {
-            s.orientation = v.block(c + 6);
-            s.angular_velocity = v.block(c + 10);
-        }
-        s
+        pilot_command(v, self.layout.cmd, self.controller.model().task_rows())
     }
 }
 
