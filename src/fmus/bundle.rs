@@ -304,18 +304,44 @@ fn spatial_command(args: &[String], out: &mut dyn Write) -> Result<()> {
     });
     let lib = lib.unwrap_or_else(default_library);
     let hydro = plant_hydro_file(&robot, hydro.as_deref());
-    let kinematic = spatial_controller_definition(&robot, &tip, base.as_deref(), dofs, task)?;
-    let p = build_fmu(kinematic.as_ref(), &path, &lib)?;
+    let spec = SpatialPack {
+        robot: &robot,
+        tip: &tip,
+        base: base.as_deref(),
+        dofs,
+        task,
+    };
+    pack_spatial(&spec, hydro.as_deref(), &path, &lib, out)
+}
+
+/// The spatial system of `urvm fmu --robot`.
+struct SpatialPack<'a> {
+    robot: &'a Path,
+    tip: &'a str,
+    base: Option<&'a str>,
+    dofs: crate::spatial::VehicleDofs,
+    task: crate::spatial::SpatialTask,
+}
+
+/// Pack the spatial FMUs of `s` (the kinematic controller at `path`, the
+/// plant in the fluid of `hydro` and, with thrusters, the torque-level
+/// controller beside it) from the library `lib`, and the structure files of
+/// the compositions; report each file on `out`.
+fn pack_spatial(
+    s: &SpatialPack,
+    hydro: Option<&Path>,
+    path: &Path,
+    lib: &Path,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let (robot, tip, base, dofs, task) = (s.robot, s.tip, s.base, s.dofs, s.task);
+    let kinematic = spatial_controller_definition(robot, tip, base, dofs, task)?;
+    let p = build_fmu(kinematic.as_ref(), path, lib)?;
     let fmu_beside = |id: &str| path.with_file_name(format!("{id}.fmu"));
     let plant_path = fmu_beside(super::spatial_plant::MODEL_IDENTIFIER);
-    let plant = super::spatial_plant::SpatialPlantDefinition::from_paths(
-        &robot,
-        &tip,
-        base.as_deref(),
-        hydro.as_deref(),
-    )
-    .map_err(|e| Error::invalid("urvm fmu", e))?;
-    let q = build_fmu(&plant, &plant_path, &lib)?;
+    let plant = super::spatial_plant::SpatialPlantDefinition::from_paths(robot, tip, base, hydro)
+        .map_err(|e| Error::invalid("urvm fmu", e))?;
+    let q = build_fmu(&plant, &plant_path, lib)?;
     writeln!(
         out,
         "robot {} (tip {tip}); plant parameters {}; binary {}",
@@ -337,33 +363,28 @@ fn spatial_command(args: &[String], out: &mut dyn Write) -> Result<()> {
             .map(str::to_string)
             .ok_or_else(|| Error::invalid("--out", "not a file name"))
     };
-    let (c_name, p_name) = (name_of(&path)?, name_of(&plant_path)?);
+    let (c_name, p_name) = (name_of(path)?, name_of(&plant_path)?);
     let exp = super::spatial_systems::spatial_experiment();
     let observed = super::spatial_systems::SPATIAL_OBSERVED;
     let mut files = write_system(
         &dir,
         (super::spatial_systems::VELOCITY_LOOP, VELOCITY_LOOP),
         &super::spatial_systems::velocity_loop(kinematic.as_ref(), &c_name, &plant, &p_name)?,
-        &[&path, &plant_path],
+        &[path, &plant_path],
         observed,
         COMPONENT_UNITS,
         &exp,
     )?;
-    match &hydro {
+    match hydro {
         Some(h) if plant.layout().n_thrusters > 0 => {
             let id = super::spatial_torque_controller::MODEL_IDENTIFIER;
             let torque =
                 super::spatial_torque_controller::SpatialTorqueControllerDefinition::from_paths(
-                    &robot,
-                    h,
-                    &tip,
-                    base.as_deref(),
-                    dofs,
-                    task,
+                    robot, h, tip, base, dofs, task,
                 )
                 .map_err(|e| Error::invalid("urvm fmu", e))?;
             let t_path = fmu_beside(id);
-            packed.push(build_fmu(&torque, &t_path, &lib)?);
+            packed.push(build_fmu(&torque, &t_path, lib)?);
             files.extend(write_system(
                 &dir,
                 (super::spatial_systems::TORQUE_LOOP, TORQUE_LOOP),
