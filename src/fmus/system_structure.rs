@@ -28,7 +28,7 @@
 
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::fmi::model::ModelDefinition;
@@ -129,6 +129,26 @@ impl Component {
             ports,
         }
     }
+
+    /// The component with the start value of its parameter `name` replaced
+    /// by `start` (as modelDescription.xml would write it: a String
+    /// parameter's text), e.g. the spatial plant's `joint_mode = velocity`
+    /// in the composition with the kinematic controller. Refuses a name that
+    /// is not one of its parameters.
+    pub fn with_start(mut self, name: &str, start: &str) -> Result<Component> {
+        let port = self
+            .ports
+            .iter_mut()
+            .find(|p| p.kind == PortKind::Parameter && p.name == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "system structure",
+                    format!("{} has no parameter `{name}`", self.name),
+                )
+            })?;
+        port.start = Some(start.to_string());
+        Ok(self)
+    }
 }
 
 /// A connection `from.output -> to.input`.
@@ -196,12 +216,17 @@ pub struct Experiment {
     pub step: f64,
 }
 
+/// The description of the planar loop's system (Fig. 3 with Eq. 21).
+pub const PLANAR_LOOP: &str = "Fig. 3 as a co-simulation: the URVM controller (resolver and computed torque, one tick per communication step) and the URVM plant (Eq. 21), wired by variable name";
+
 /// The text of `SystemStructure.ssd` (SSP 1.0) for `components` in a system
-/// named `name`; the FMUs are referenced as `resources/<fmu>`. Connectors
-/// are declared for the wired inputs and outputs and for the outputs listed
-/// in `observed` (`component.variable`), so that a master records them.
+/// named `name` described by `description`; the FMUs are referenced as
+/// `resources/<fmu>`. Connectors are declared for the wired inputs and
+/// outputs and for the outputs listed in `observed` (`component.variable`),
+/// so that a master records them.
 pub fn ssd(
     name: &str,
+    description: &str,
     components: &[Component],
     observed: &[&str],
     units: &[UnitDef],
@@ -219,7 +244,7 @@ pub fn ssd(
   <ssd:System name="{n}" description="{d}">"#,
         n = esc(name),
         v = env!("CARGO_PKG_VERSION"),
-        d = esc("Fig. 3 as a co-simulation: the URVM controller (resolver and computed torque, one tick per communication step) and the URVM plant (Eq. 21), wired by variable name"),
+        d = esc(description),
     );
     // System-level parameter set with hierarchical names.
     let _ = writeln!(
@@ -406,6 +431,9 @@ pub fn osp(components: &[Component], exp: &Experiment) -> Result<String> {
     Ok(x)
 }
 
+/// The OSP system structure's file name (libcosim's convention).
+pub const OSP_FILE: &str = "OspSystemStructure.xml";
+
 fn io(what: &str, e: impl std::fmt::Display) -> Error {
     Error::invalid("system structure", format!("{what}: {e}"))
 }
@@ -441,6 +469,38 @@ pub fn pack_ssp(out: &Path, ssd: &str, fmus: &[&Path]) -> Result<()> {
     }
     z.finish().map_err(zerr)?;
     Ok(())
+}
+
+/// Write the system `name` of `components` (their FMUs `fmus`, in the
+/// components' order) into `dir`: `name.ssp` (the SSD and the FMUs) and
+/// `name_osp/` (the FMUs' copies beside [`OSP_FILE`]), the units' definitions
+/// from `units`. Returns the files written.
+pub fn write_system(
+    dir: &Path,
+    (name, description): (&str, &str),
+    components: &[Component],
+    fmus: &[&Path],
+    observed: &[&str],
+    units: &[UnitDef],
+    exp: &Experiment,
+) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let ssp = dir.join(format!("{name}.ssp"));
+    let text = ssd(name, description, components, observed, units, exp)?;
+    pack_ssp(&ssp, &text, fmus)?;
+    files.push(ssp);
+    let od = dir.join(format!("{name}_osp"));
+    std::fs::create_dir_all(&od).map_err(|e| io(&format!("creating {}", od.display()), e))?;
+    for f in fmus {
+        let to = od.join(f.file_name().ok_or_else(|| io("FMU path", f.display()))?);
+        std::fs::copy(f, &to).map_err(|e| io(&format!("copying {}", f.display()), e))?;
+        files.push(to);
+    }
+    let ox = od.join(OSP_FILE);
+    std::fs::write(&ox, osp(components, exp)?)
+        .map_err(|e| io(&format!("writing {}", ox.display()), e))?;
+    files.push(ox);
+    Ok(files)
 }
 
 #[cfg(test)]
