@@ -17,7 +17,7 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parent.parent / "src"
 
-CORE = {"error", "linalg", "csv", "task_model", "trajectory", "resolver", "control_loop"}
+CORE = {"error", "linalg", "csv", "task_model", "trajectory", "resolver", "control_loop", "model_scale"}
 LAYER_OF = {m: "core" for m in CORE}
 LAYER_OF.update({"planar": "planar", "spatial": "spatial", "ffi": "ffi", "fmi": "fmi",
                  "fmus": "fmus", "cli": "cli", "lib": "root", "main": "root"})

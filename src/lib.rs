@@ -11,7 +11,7 @@
 //! # Layers
 //! * core, model-free: [`error`], [`linalg`], [`task_model`] (the contract a
 //!   vehicle-arm model implements), [`trajectory`], [`resolver`],
-//!   [`control_loop`];
+//!   [`control_loop`], [`model_scale`] (a controller's model mismatch);
 //! * models: [`planar`] (the paper's Sec. 4) and [`spatial`] (a 6-DOF vehicle
 //!   with an arm read from URDF);
 //! * adapters, not part of the Rust API: the C ABI (`ffi`, header
@@ -24,6 +24,7 @@ pub mod control_loop;
 pub(crate) mod csv;
 pub mod error;
 pub mod linalg;
+pub mod model_scale;
 pub mod planar;
 pub mod resolver;
 pub mod spatial;

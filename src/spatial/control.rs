@@ -84,58 +84,12 @@ pub const DEFAULT_KV: f64 = 20.0;
 /// of 1 N m is made by 5 N on the thrusters' lever arms of about 0.2 m).
 pub const DEFAULT_WRENCH_WEIGHTS: [f64; 6] = [1.0, 1.0, 1.0, 5.0, 5.0, 5.0];
 
-/// Factors from the plant's parameters to the controller's estimate.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ModelScale {
-    /// Rigid-body masses and inertia tensors of every body (> 0).
-    pub mass: f64,
-    /// The vehicle's `M_A` and the cylinders' added-mass coefficients (> 0).
-    pub added_mass: f64,
-    /// The vehicle's damping and the cylinders' drag coefficients (>= 0).
-    pub drag: f64,
-}
-
-impl Default for ModelScale {
-    /// The exact model.
-    fn default() -> Self {
-        ModelScale::uniform(1.0)
-    }
-}
-
-impl ModelScale {
-    /// The same factor on mass, added mass and drag.
-    pub fn uniform(factor: f64) -> Self {
-        ModelScale {
-            mass: factor,
-            added_mass: factor,
-            drag: factor,
-        }
-    }
-
-    fn check(&self) -> Result<()> {
-        let ok = |v: f64, zero_ok: bool| v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0));
-        for (name, v, zero_ok) in [
-            ("mass", self.mass, false),
-            ("added mass", self.added_mass, false),
-            ("drag", self.drag, true),
-        ] {
-            if !ok(v, zero_ok) {
-                return Err(Error::invalid(
-                    "model scale",
-                    format!(
-                        "the {name} factor must be finite and {}, got {}",
-                        if zero_ok { ">= 0" } else { "> 0" },
-                        Num(v)
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
+pub use crate::model_scale::ModelScale;
 
 /// The hydrodynamic parameters `p` with the added mass and drag scaled
-/// (module docs). Allocates (a setup helper).
+/// (module docs), after [`ModelScale::check`]; an added-mass factor of 0 is
+/// refused here as the vehicle's `M_A` must stay positive definite.
+/// Allocates (a setup helper).
 pub fn scaled_hydro(p: &HydroParams, scale: &ModelScale) -> Result<HydroParams> {
     scale.check()?;
     let v = &p.vehicle;

@@ -367,40 +367,7 @@ impl ActuatorLimits {
     }
 }
 
-/// Multiplicative factors applied to a parameter set, to build a controller's
-/// model estimate that differs from the plant (paper Sec. 5). `1` everywhere is
-/// the exact model.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ModelScale {
-    /// Scales rigid-body masses and inertias (vehicle and links), > 0.
-    pub mass: f64,
-    /// Scales every added-mass term (vehicle matrix, link `C_a` and axial
-    /// added mass), >= 0.
-    pub added_mass: f64,
-    /// Scales every drag coefficient (vehicle and links), >= 0.
-    pub drag: f64,
-}
-
-impl Default for ModelScale {
-    fn default() -> Self {
-        ModelScale {
-            mass: 1.0,
-            added_mass: 1.0,
-            drag: 1.0,
-        }
-    }
-}
-
-impl ModelScale {
-    /// The same factor on mass, added mass and drag.
-    pub fn uniform(factor: f64) -> Self {
-        ModelScale {
-            mass: factor,
-            added_mass: factor,
-            drag: factor,
-        }
-    }
-}
+pub use crate::model_scale::ModelScale;
 
 /// All dynamic parameters of a planar URVM (the geometry is in
 /// [`PlanarModel`]). `Default` is the case study: the ROPOS-class vehicle and a
@@ -487,34 +454,7 @@ impl DynamicsParams {
     /// These parameters with masses, added masses and drag scaled by `scale`
     /// (buoyancy, geometry and limits unchanged).
     pub fn scaled(&self, scale: &ModelScale) -> Result<Self> {
-        let ok = |v: f64, strict: bool| v.is_finite() && if strict { v > 0.0 } else { v >= 0.0 };
-        if !ok(scale.mass, true) {
-            return Err(Error::invalid(
-                "ModelScale::mass",
-                format!(
-                    "must be finite and > 0, got {}",
-                    crate::error::Num(scale.mass)
-                ),
-            ));
-        }
-        if !ok(scale.added_mass, false) {
-            return Err(Error::invalid(
-                "ModelScale::added_mass",
-                format!(
-                    "must be finite and >= 0, got {}",
-                    crate::error::Num(scale.added_mass)
-                ),
-            ));
-        }
-        if !ok(scale.drag, false) {
-            return Err(Error::invalid(
-                "ModelScale::drag",
-                format!(
-                    "must be finite and >= 0, got {}",
-                    crate::error::Num(scale.drag)
-                ),
-            ));
-        }
+        scale.check()?;
         let mut p = self.clone();
         let v = &mut p.vehicle;
         v.mass *= scale.mass;
