@@ -59,6 +59,7 @@ mod diagnostics;
 pub mod limits;
 mod memory;
 mod params;
+mod primary;
 pub mod schemes;
 pub mod shaping;
 

@@ -16,14 +16,11 @@
 //! [`crate::linalg::MAX_GRAM`] = 6) on the stack, with the inverses of
 //! [`crate::linalg`], but the primary one where its Gram matrix
 //! `G_p = J_p W^-1 J_p^T` is not proven to be within [`GRAM_MAX_COND`]:
-//! forming `G_p` squares the condition number of `J_p W^-1/2` (`2e8` for the
-//! pose task near the wrist singularity with the vehicle-attitude weight
-//! `1e-8`), so there `J_p^#` comes from the Householder QR of
-//! `(J_p W^-1/2)^T` and `P` is applied in its orthonormal basis; through
-//! `G_p^-1`, one step of iterative refinement makes `J_p q' = xp*` hold to
-//! about `eps cond(G_p)` relative even beside a large null-space demand
-//! (`tests/task_equation.rs`). The order of every sum is that of the planar resolver
-//! before it became generic, so the planar case study gives the same numbers
+//! there `J_p^#` comes from the Householder QR of `(J_p W^-1/2)^T` and `P`
+//! is applied in its orthonormal basis (the primary task's inverse and
+//! projector, `src/resolver/primary.rs`; `tests/task_equation.rs`). The
+//! order of every sum is that of the planar resolver before it became
+//! generic, so the planar case study gives the same numbers
 //! (`tests/planar_golden.rs`). Buffers are sized at construction;
 //! [`SchemeWorkspace::solve`] does not allocate.
 
@@ -32,23 +29,13 @@ use std::str::FromStr;
 
 use crate::error::{Error, Result};
 use crate::linalg::{
-    cholesky_inverse, gram_inverse_conditioned, invert_gram_dyn, pencil_extreme_eigenvalues,
-    pinv_gram_dyn, Conditioning, GramInverse, MAX_GRAM,
+    cholesky_inverse, invert_gram_dyn, pencil_extreme_eigenvalues, Conditioning, GramInverse,
+    MAX_GRAM,
 };
-use crate::resolver::limits::qr::RestrictedQr;
+use crate::resolver::primary::PrimaryInverse;
 use crate::resolver::shaping::smooth_gamma;
 
-/// Largest condition number of the primary Gram matrix `G_p = J_p W^-1 J_p^T`
-/// inverted as such (Eq. 20): a solution through `G_p^-1` satisfies
-/// `J_p q' = xp*` to about `eps cond(G_p)` relative, `2e-12` here. Beyond it
-/// (the pose task with the vehicle-attitude weight `1e-8` near the wrist
-/// singularity reaches `2e8`) `J_p^#` comes from the Householder QR of
-/// `(J_p W^-1/2)^T`, whose error is `eps cond(J_p W^-1/2) = eps cond(G_p)^1/2`.
-pub const GRAM_MAX_COND: f64 = 1e4;
-
-/// Relative residual `|J_p q' - xp*| / |xp*|` below which the Gram route's
-/// result is kept as it is, without the refinement step.
-pub const REFINE_BELOW: f64 = 1e-12;
+pub use super::primary::{GRAM_MAX_COND, REFINE_BELOW};
 
 /// A redundancy-resolution scheme; the names are those of the CLI, the C API
 /// and the FMU.
@@ -230,18 +217,8 @@ pub struct SchemeWorkspace {
     /// `(J_s W^-1 J_s^T)^+` (`u x u`, column-major), constant (Eq. 20 for
     /// `J_s = [I 0]`).
     gsi: [f64; MAX_GRAM * MAX_GRAM],
-    /// `sqrt(diag(W^-1))` (`n`).
-    sw: Vec<f64>,
-    /// Every coordinate, for the QR of the whole primary task.
-    all: Vec<bool>,
-    /// The QR of `(J_p W^-1/2)^T` of the last solve, when `orthogonal`.
-    qr: RestrictedQr,
-    /// Whether the last solve took the QR route (`G_p` not proven to be
-    /// within [`GRAM_MAX_COND`]): `P` is then applied in the QR's
-    /// orthonormal basis.
-    orthogonal: bool,
-    /// `J_p^#` transposed: `b[c * m + r] = (J_p^#)(c, r)`.
-    b: Vec<f64>,
+    /// `J_p^#` and the projector `P` of the last solve.
+    primary: PrimaryInverse,
     v1: Vec<f64>,
     z: Vec<f64>,
     y: Vec<f64>,
@@ -269,11 +246,7 @@ impl SchemeWorkspace {
             n,
             w: vec![1.0; n],
             gsi: [0.0; MAX_GRAM * MAX_GRAM],
-            sw: vec![1.0; n],
-            all: vec![true; n],
-            qr: RestrictedQr::new(m, n),
-            orthogonal: false,
-            b: vec![0.0; m * n],
+            primary: PrimaryInverse::new(m, n),
             v1: vec![0.0; n],
             z: vec![0.0; n],
             y: vec![0.0; n],
@@ -287,9 +260,7 @@ impl SchemeWorkspace {
     pub fn set_weights(&mut self, w: &[f64], pinv_rtol: f64) -> Result<()> {
         crate::error::check_len("winv", self.n, w.len())?;
         self.w.copy_from_slice(w);
-        for (s, &wc) in self.sw.iter_mut().zip(w) {
-            *s = wc.sqrt();
-        }
+        self.primary.set_weights(w);
         let u = self.u;
         let mut gs = [0.0; MAX_GRAM * MAX_GRAM];
         for i in 0..u {
@@ -323,7 +294,7 @@ impl SchemeWorkspace {
     /// `J_p^#` of the last [`SchemeWorkspace::solve`], transposed: entry
     /// `(c, r)` of the `n x m` `J_p^#` at `c * m + r`.
     pub fn primary_pinv_transposed(&self) -> &[f64] {
-        &self.b
+        self.primary.pinv_transposed()
     }
 
     /// `q' = v1 + P z` of `scheme` for `input` (see the module docs), into
@@ -367,72 +338,8 @@ impl SchemeWorkspace {
             rho_dot: None,
         };
 
-        // Primary task: B = J_p^# = W^-1 J_p^T G_p^+ (Eq. 20), v1 = B xp*.
-        // J_p is read column by column, every n-long buffer is a slice of
-        // length n: the loops carry no bounds checks.
-        let mut g = [0.0; MAX_GRAM * MAX_GRAM];
-        for (col, &wc) in jp.chunks_exact(m).zip(w) {
-            for r in 0..m {
-                for s in r..m {
-                    g[r + s * m] += wc * col[r] * col[s];
-                }
-            }
-        }
-        for r in 0..m {
-            for s in r + 1..m {
-                g[s + r * m] = g[r + s * m];
-            }
-        }
-        let mut gi = [0.0; MAX_GRAM * MAX_GRAM];
-        self.orthogonal = !gram_inverse_conditioned(m, &g, p.pinv_rtol, GRAM_MAX_COND, &mut gi);
-        if self.orthogonal {
-            self.orthogonal = primary_by_qr(
-                &mut self.qr,
-                &self.sw,
-                &self.all,
-                &mut self.b,
-                m,
-                jp,
-                p.pinv_rtol,
-            );
-            if !self.orthogonal {
-                // Rank deficient or nearly so: the eigen-decomposition of
-                // G_p decides the rank (Eq. 11 with the tolerance).
-                pinv_gram_dyn(m, &g, p.pinv_rtol, &mut gi);
-            }
-        }
-        let b = &mut self.b[..m * n];
-        let v1 = &mut self.v1[..n];
-        if self.orthogonal {
-            for (bc, v) in b.chunks_exact(m).zip(v1.iter_mut()) {
-                let mut acc = bc[0] * xp[0];
-                for r in 1..m {
-                    acc += bc[r] * xp[r];
-                }
-                *v = acc;
-            }
-        }
-        for (((bc, col), &wc), v) in b
-            .chunks_exact_mut(m)
-            .zip(jp.chunks_exact(m))
-            .zip(w)
-            .zip(v1.iter_mut())
-            .filter(|_| !self.orthogonal)
-        {
-            for r in 0..m {
-                let gr = &gi[r * m..r * m + m];
-                let mut acc = col[0] * gr[0];
-                for s in 1..m {
-                    acc += col[s] * gr[s];
-                }
-                bc[r] = wc * acc;
-            }
-            let mut acc = bc[0] * xp[0];
-            for r in 1..m {
-                acc += bc[r] * xp[r];
-            }
-            *v = acc;
-        }
+        // Primary task: J_p^# (Eq. 20) and v1 = J_p^# xp*.
+        self.primary.factor(m, jp, w, p.pinv_rtol, xp, &mut self.v1);
 
         // z = (1 - g) y + g lambda W^-1 grad rho.
         fn blend(z: &mut [f64], y: &[f64], w: &[f64], grad: &[f64], g: f64, lambda: f64) {
@@ -467,8 +374,7 @@ impl SchemeWorkspace {
                 };
                 // The primary Gram matrix, for the conflict of a
                 // well-conditioned primary task (`damped_secondary_inverse`).
-                let primary = (u >= 4 && !self.orthogonal).then_some(&g[..m * m]);
-                let cond = self.restricted_secondary(m, u, jp, xs, mode, primary);
+                let cond = self.restricted_secondary(m, u, jp, xs, mode, u >= 4);
                 out.conflict = cond.sigma_min;
                 out.damping = cond.damping;
                 if p.scheme == Scheme::TaskPriority {
@@ -487,61 +393,9 @@ impl SchemeWorkspace {
                 }
             }
         }
-        // q' = v1 + P z, P z = z - J_p^# (J_p z).
-        if self.orthogonal {
-            self.qr.project(&self.z, &self.sw, &mut qdot[..n]);
-            for (o, &vc) in qdot[..n].iter_mut().zip(&self.v1) {
-                *o += vc;
-            }
-            return out;
-        }
-        let (z, v1, b) = (&self.z[..n], &self.v1[..n], &self.b[..m * n]);
-        let mut jz = [0.0; MAX_GRAM];
-        for (col, &zc) in jp.chunks_exact(m).zip(z) {
-            for r in 0..m {
-                jz[r] += col[r] * zc;
-            }
-        }
-        for (((o, &vc), &zc), bc) in qdot[..n].iter_mut().zip(v1).zip(z).zip(b.chunks_exact(m)) {
-            let mut acc = bc[0] * jz[0];
-            for r in 1..m {
-                acc += bc[r] * jz[r];
-            }
-            *o = vc + zc - acc;
-        }
-        // One step of iterative refinement of J_p q' = xp* (Higham, Accuracy
-        // and Stability of Numerical Algorithms, Sec. 12.1): through G_p^-1,
-        // P z keeps a part eps cond(G_p) |J_p z| in the task space, which a
-        // large null-space demand (the gradient) makes large beside a small
-        // |xp*|; q' - J_p^# r, r = J_p q' - xp*, moves q' along the range of
-        // W^-1 J_p^T only and leaves (I - J_p J_p^#) r, of order
-        // eps cond(G_p) |r|. A 2-row task (the planar model of Sec. 4) keeps
-        // Eq. (20) as printed: its task-priority case study amplifies any
-        // rounding change to 1e2 (tests/planar_golden.rs holds it bit for bit).
-        if m == 2 {
-            return out;
-        }
-        let mut r = [0.0; MAX_GRAM];
-        for (col, &qc) in jp.chunks_exact(m).zip(&qdot[..n]) {
-            for i in 0..m {
-                r[i] += col[i] * qc;
-            }
-        }
-        let (mut rr, mut xx) = (0.0, 0.0);
-        for i in 0..m {
-            r[i] -= xp[i];
-            rr += r[i] * r[i];
-            xx += xp[i] * xp[i];
-        }
-        if rr > REFINE_BELOW * REFINE_BELOW * xx {
-            for (o, bc) in qdot[..n].iter_mut().zip(b.chunks_exact(m)) {
-                let mut acc = bc[0] * r[0];
-                for i in 1..m {
-                    acc += bc[i] * r[i];
-                }
-                *o -= acc;
-            }
-        }
+        // q' = v1 + P z.
+        self.primary
+            .compose(m, jp, xp, &self.v1, &self.z, &mut qdot[..n]);
         out
     }
 
@@ -572,11 +426,16 @@ impl SchemeWorkspace {
         jp: &[f64],
         xs: &[f64],
         mode: GramInverse,
-        primary: Option<&[f64]>,
+        use_primary: bool,
     ) -> Conditioning {
         let n = self.n;
         let w = &self.w[..n];
-        let b = &self.b[..m * n];
+        let b = &self.primary.pinv_transposed()[..m * n];
+        let primary = if use_primary {
+            self.primary.gram(m)
+        } else {
+            None
+        };
         // Jh_s = J_s - J_s B^T J_p: row i = e_i^T - b[:, i]^T J_p. Column c of
         // Jh_s is jh[u c..u c + u].
         let jh = &mut self.jh[..u * n];
@@ -665,25 +524,7 @@ impl SchemeWorkspace {
     /// `z = P y`.
     #[inline(always)]
     fn project_y_into_z(&mut self, m: usize, jp: &[f64]) {
-        let n = self.n;
-        if self.orthogonal {
-            self.qr.project(&self.y, &self.sw, &mut self.z);
-            return;
-        }
-        let (y, b) = (&self.y[..n], &self.b[..m * n]);
-        let mut jy = [0.0; MAX_GRAM];
-        for (col, &yc) in jp.chunks_exact(m).zip(y) {
-            for r in 0..m {
-                jy[r] += col[r] * yc;
-            }
-        }
-        for ((zc, &yc), bc) in self.z[..n].iter_mut().zip(y).zip(b.chunks_exact(m)) {
-            let mut acc = bc[0] * jy[0];
-            for r in 1..m {
-                acc += bc[r] * jy[r];
-            }
-            *zc = yc - acc;
-        }
+        self.primary.project(m, jp, &self.y, &mut self.z);
     }
 }
 
@@ -734,115 +575,5 @@ fn damped_secondary_inverse(
     invert_gram_dyn(u, gs, mode, ginv)
 }
 
-/// `J_p^# = W^1/2 (J_p W^-1/2)^+` into `b` (transposed, as
-/// [`SchemeWorkspace::primary_pinv_transposed`]) by the Householder QR
-/// `(J_p W^-1/2)^T = Q R` (`sw = sqrt(diag(W^-1))`): `(J_p W^-1/2)^+ = Q R^-T`
-/// (Eq. 20 without forming `G_p`), column `r` of `J_p^#` is
-/// `W^-1/2 Q R^-T e_r`. `false` (`b` untouched) unless the factor is proven of
-/// full rank for `rtol`.
-#[inline(always)]
-fn primary_by_qr(
-    qr: &mut RestrictedQr,
-    sw: &[f64],
-    all: &[bool],
-    b: &mut [f64],
-    m: usize,
-    jp: &[f64],
-    rtol: f64,
-) -> bool {
-    qr.factor(m, jp, sw, all);
-    if !qr.proven_full_rank(rtol) {
-        return false;
-    }
-    for r in 0..m {
-        let mut e = [0.0; MAX_GRAM];
-        e[r] = 1.0;
-        qr.apply(&e[..m], sw, |c, v| b[c * m + r] = v);
-    }
-    true
-}
-
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_conflict_outside_the_damped_region_is_that_of_the_normalised_restricted_task() {
-        // Random J_p (m x n) and weights for (m, u) = (3, 6), (3, 4), (6, 4):
-        // the conflict that dexterous-strict reports without damping (the
-        // pencil of the primary Gram matrix) equals sqrt(lambda_min) of
-        // G' = D Jh_s W^-1 Jh_s^T D formed densely from P = I - J^# J_p.
-        use nalgebra::{DMatrix, DVector};
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = |lo: f64, hi: f64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
-        };
-        let mut checked = 0;
-        for case in 0..600 {
-            let (m, u, n) = [(3, 6, 10), (3, 4, 8), (6, 4, 10)][case % 3];
-            let j = DMatrix::from_fn(m, n, |_, _| uniform(-1.0, 1.0));
-            let w: Vec<f64> = (0..n).map(|_| 10f64.powf(uniform(-2.0, 0.5))).collect();
-            let mut ws = SchemeWorkspace::new(m, u, n, &w, 1e-14).unwrap();
-            let settings = SchemeSettings {
-                scheme: Scheme::DexterousStrict,
-                lambda: 1.0,
-                pinv_rtol: 1e-14,
-                damping_eps: 0.1,
-                damping_max: 0.1,
-                switch_width: 0.05,
-            };
-            let (xp, xs, grad) = (vec![0.1; m], vec![0.05; u], vec![0.0; n]);
-            let mut qdot = vec![0.0; n];
-            let o = ws.solve(
-                &settings,
-                &SchemeInput {
-                    jp: j.as_slice(),
-                    xp: &xp,
-                    xs: &xs,
-                    grad: &grad,
-                    k: 0.0,
-                    gamma: 0.0,
-                },
-                &mut qdot,
-            );
-            if o.damping != 0.0 {
-                continue;
-            }
-            let wm = DMatrix::from_diagonal(&DVector::from_vec(w.clone()));
-            let gp = &j * &wm * j.transpose();
-            let p = DMatrix::identity(n, n) - &wm * j.transpose() * gp.try_inverse().unwrap() * &j;
-            let jh = p.rows(0, u).into_owned();
-            let d = DMatrix::from_fn(u, u, |r, c| if r == c { 1.0 / w[r].sqrt() } else { 0.0 });
-            let gs = &d * &jh * &wm * jh.transpose() * &d;
-            let lmin = gs.symmetric_eigen().eigenvalues.min();
-            let want = lmin.max(0.0).sqrt();
-            assert!(
-                (o.conflict - want).abs() <= 1e-10,
-                "case {case} ({m}, {u}): {} vs {want}",
-                o.conflict
-            );
-            checked += 1;
-        }
-        assert!(checked > 300, "{checked}");
-    }
-
-    #[test]
-    fn names_round_trip_and_unknown_names_are_refused_with_the_list() {
-        for (i, s) in Scheme::ALL.iter().copied().enumerate() {
-            assert_eq!(s as usize, i);
-            assert_eq!(Scheme::from_index(i as u32), Some(s));
-            assert_eq!(s.c_name().to_str(), Ok(s.name()));
-            assert_eq!(s.name().parse::<Scheme>().ok(), Some(s));
-        }
-        assert_eq!(Scheme::from_index(6), None);
-        let e = "dexterous-loose".parse::<Scheme>().unwrap_err();
-        let text = e.to_string();
-        assert!(text.contains("`dexterous-loose`"), "{text}");
-        for name in Scheme::NAMES {
-            assert!(text.contains(name), "{text} lacks {name}");
-        }
-    }
-}
+mod tests;
