@@ -307,3 +307,171 @@ fn every_scheme_meets_the_pose_task_equation_near_the_wrist_singularity_whatever
     eprintln!("largest cond(J W^-1/2) {max_cond:.3e}");
     assert!(max_cond > 1e4, "the cases reach the ill-conditioned region");
 }
+
+/// [`Diagnostics::task_residual`] computed independently: `|J zeta - s xp*|
+/// / max(|s xp*|, 1e-9)` with nalgebra's product and norms, and the bound
+/// on the difference of two roundings of it, `4 eps (|J|_F |zeta| + |s
+/// xp*|) / max(|s xp*|, 1e-9)` (the residual of a met equation is itself
+/// of that order, so it agrees with its recomputation only to it).
+fn independent_residual(j: &DMatrix<f64>, zeta: &[f64], xp: &DVector<f64>, s: f64) -> (f64, f64) {
+    let z = DVector::from_column_slice(zeta);
+    let target = xp * s;
+    let den = target.norm().max(urvm::resolver::TASK_RESIDUAL_FLOOR);
+    let rel = (j * &z - &target).norm() / den;
+    let slack = 4.0 * f64::EPSILON * (j.norm() * z.norm() + target.norm()) / den;
+    (rel, slack)
+}
+
+#[test]
+fn the_reported_task_residual_is_the_relative_residual_of_the_task_equation() {
+    // On the recorded state, and over 200 random states, commands and
+    // weights near it (as above, every scheme; half of them commanded at 1
+    // to 10 m/s and rad/s, which the limit stage scales), the
+    // diagnostics' task_residual equals the independent computation within
+    // the rounding of the two; it is at most 1e-10 where the task is of full
+    // rank by the SVD of J W^-1/2.
+    let model = pose_model();
+    let defaults = spatial_defaults(&model, Scheme::DexterousStrict);
+    let mut res = Resolver::new(model.clone(), defaults.clone()).unwrap();
+    let reference = SpatialTaskSample::pose(&COMMAND, &[0.0; 6]).unwrap();
+    let mut zeta = vec![0.0; 10];
+    let d = res.step(&X, &reference, DT, &mut zeta).unwrap();
+    let xp = task_velocity(&defaults, &d, &[0.0; 6]);
+    let j = jacobian(&model, &X);
+    let (want, slack) = independent_residual(&j, &zeta, &xp, d.task_scale);
+    eprintln!(
+        "recorded state: task_residual {:.3e}, independent {want:.3e} (+- {slack:.1e})",
+        d.task_residual
+    );
+    assert!((d.task_residual - want).abs() <= slack);
+    assert!(d.task_residual <= TOL, "{:e}", d.task_residual);
+
+    let mut rng = Rng::new(2021);
+    let (mut worst, mut scaled, mut checked) = (0.0f64, 0, 0);
+    for case in 0..200 {
+        let x = near_singular_state(&mut rng);
+        let mut reference = command_near(&mut rng, &model, &x);
+        if case % 2 == 1 {
+            // A fast command that the joints' and vehicle's speed limits
+            // make the limit stage scale.
+            let fast = 10f64.powf(rng.uniform(0.0, 1.0));
+            for v in reference
+                .velocity
+                .iter_mut()
+                .chain(&mut reference.angular_velocity)
+            {
+                *v = fast * rng.uniform(-1.0, 1.0);
+            }
+        }
+        let mut params = defaults.clone();
+        for (i, w) in params.winv.iter_mut().enumerate() {
+            *w = 10f64.powf(match i {
+                0..=2 => rng.uniform(-2.0, 0.0),
+                3..=5 => rng.uniform(-10.0, -6.0),
+                _ => rng.uniform(-1.0, 1.0),
+            });
+        }
+        let j = jacobian(&model, &x);
+        let s = weighted_singular_values(&j, &params.winv);
+        let full_rank = s[5] * s[5] > params.pinv_rtol * s[0] * s[0];
+        let v = [
+            reference.velocity[0],
+            reference.velocity[1],
+            reference.velocity[2],
+            reference.angular_velocity[0],
+            reference.angular_velocity[1],
+            reference.angular_velocity[2],
+        ];
+        for scheme in Scheme::ALL {
+            params.scheme = scheme;
+            let mut res = Resolver::new(model.clone(), params.clone()).unwrap();
+            let d = res.step(&x, &reference, DT, &mut zeta).unwrap();
+            let xp = task_velocity(&params, &d, &v);
+            let (want, slack) = independent_residual(&j, &zeta, &xp, d.task_scale);
+            assert!(
+                (d.task_residual - want).abs() <= slack,
+                "case {case} {scheme}: reported {:e}, independent {want:e} +- {slack:e}",
+                d.task_residual
+            );
+            scaled += usize::from(d.task_scale < 1.0);
+            if full_rank {
+                worst = worst.max(d.task_residual);
+                checked += 1;
+                assert!(
+                    d.task_residual <= TOL,
+                    "case {case} {scheme}: task_residual {:e} (scale {})",
+                    d.task_residual,
+                    d.task_scale
+                );
+            }
+        }
+    }
+    eprintln!(
+        "{checked} full-rank steps ({scaled} of all scaled): largest task_residual {worst:.3e}"
+    );
+    assert!(checked >= 600 && scaled > 0, "{checked} {scaled}");
+}
+
+#[test]
+fn a_task_equation_the_resolver_cannot_meet_is_reported_as_missed() {
+    // The vehicle's weights taken down to 10^-e make J W^-1/2 ill
+    // conditioned and then, for e beyond ~14 (cond(J W^-1/2) > 1e7 =
+    // pinv_rtol^-1/2), rank deficient for the rank tolerance: the arm's four
+    // joints cannot give the 6-D pose task alone, and the least-squares
+    // solution of Eq. (11) misses the equation. The reported residual
+    // follows the independent one there too, and is large.
+    let model = pose_model();
+    let defaults = spatial_defaults(&model, Scheme::DexterousStrict);
+    // A command 1 cm and 0.01 rad away from the tool, moving.
+    let mut rng = Rng::new(7);
+    let reference = {
+        let mut r = command_near(&mut rng, &model, &X);
+        r.velocity = [0.01, -0.02, 0.005];
+        r.angular_velocity = [0.02, 0.01, -0.01];
+        r
+    };
+    let v = [0.01, -0.02, 0.005, 0.02, 0.01, -0.01];
+    let j = jacobian(&model, &X);
+    let mut zeta = vec![0.0; 10];
+    let mut missed = 0;
+    for e in [8.0, 10.0, 12.0, 13.0, 14.0, 16.0, 20.0, 30.0] {
+        let mut params = defaults.clone();
+        for w in &mut params.winv[..6] {
+            *w = 10f64.powf(-e);
+        }
+        let s = weighted_singular_values(&j, &params.winv);
+        let deficient = s[5] * s[5] <= params.pinv_rtol * s[0] * s[0];
+        for scheme in Scheme::ALL {
+            params.scheme = scheme;
+            let mut res = Resolver::new(model.clone(), params.clone()).unwrap();
+            let d = res.step(&X, &reference, DT, &mut zeta).unwrap();
+            let xp = task_velocity(&params, &d, &v);
+            let (want, slack) = independent_residual(&j, &zeta, &xp, d.task_scale);
+            eprintln!(
+                "vehicle weights 1e-{e}: cond(J W^-1/2) {:.2e}, {scheme}: task_residual {:.3e}",
+                s[0] / s[5],
+                d.task_residual
+            );
+            assert!(
+                (d.task_residual - want).abs() <= slack.max(1e-12 * want),
+                "1e-{e} {scheme}: reported {:e}, independent {want:e}",
+                d.task_residual
+            );
+            if deficient {
+                assert!(
+                    d.task_residual > 1e-3,
+                    "1e-{e} {scheme}: {:e}",
+                    d.task_residual
+                );
+                missed += 1;
+            } else if e <= 12.0 {
+                assert!(
+                    d.task_residual <= TOL,
+                    "1e-{e} {scheme}: {:e}",
+                    d.task_residual
+                );
+            }
+        }
+    }
+    assert!(missed >= 12, "{missed}");
+}

@@ -220,6 +220,7 @@ fn diagnostics_are_finite(d: &Diagnostics) -> bool {
         d.rho_dot,
         d.damping,
         d.task_scale,
+        d.task_residual,
     ];
     scalars
         .iter()

@@ -3,13 +3,13 @@
 //!
 //! | entries | content |
 //! |---|---|
-//! | 1 | layout tag `20261215.02` |
+//! | 1 | layout tag `20261222.02` |
 //! | 1 | primed flag (0 or 1) |
 //! | `n_coords` | the integrated reference `x_d(t_k+1)` |
 //! | `n_coords` | `x_d(t_k)` of the last tick |
 //! | `n_dof` | `zeta_d(t_k)` of the last tick |
 //! | 1 | the last tick's `h` |
-//! | 29 | the diagnostics (`rho`, `sigma_min`, `k`, `gamma`, `rho_dot`, end effector 7, `e_p` 6, `e_s` 6, conflict flag and value, damping, task scale, saturated count) |
+//! | 30 | the diagnostics (`rho`, `sigma_min`, `k`, `gamma`, `rho_dot`, end effector 7, `e_p` 6, `e_s` 6, conflict flag and value, damping, task scale, saturated count, task residual) |
 //! | `2 + (1 + L) + (10 + L)` | the resolver's memory: previous `rho` and pose (flag + value each), the latch (flag, `gamma`, `rho_dot`, station kind, error 6, target `L`) |
 //!
 //! with `L` = [`StationMemory::LEN`]. Every flag is checked to be 0 or 1 and
@@ -21,9 +21,9 @@ use crate::resolver::{Diagnostics, ResolverMemory, StationLatch, StepLatch};
 use crate::task_model::{END_EFFECTOR_LEN, MAX_TASK_ROWS, MAX_VEHICLE_DOF};
 
 /// Layout tag of a kinematic loop's memory (first entry).
-const TAG: f64 = 20_261_215.02;
+const TAG: f64 = 20_261_222.02;
 /// Entries of the diagnostics.
-const DIAG_LEN: usize = 5 + END_EFFECTOR_LEN + MAX_TASK_ROWS + MAX_VEHICLE_DOF + 2 + 3;
+const DIAG_LEN: usize = 5 + END_EFFECTOR_LEN + MAX_TASK_ROWS + MAX_VEHICLE_DOF + 2 + 4;
 
 /// A station pose ([`crate::task_model::TaskModel::Station`]) as a fixed
 /// number of `f64`s, restored bit for bit.
@@ -114,6 +114,7 @@ fn write_diagnostics(w: &mut Writer, d: &Diagnostics) {
     w.put(d.damping);
     w.put(d.task_scale);
     w.put(f64::from(d.saturated));
+    w.put(d.task_residual);
 }
 
 fn put_station<S: StationMemory>(w: &mut Writer, s: Option<&S>) {
@@ -238,6 +239,13 @@ fn read_diagnostics(r: &mut Reader, n_dof: usize) -> Result<Diagnostics> {
         ));
     }
     d.saturated = s as u32;
+    d.task_residual = r.finite("diagnostics.task_residual")?;
+    if d.task_residual < 0.0 {
+        return Err(invalid_memory(
+            "diagnostics.task_residual",
+            "is negative, which no residual is",
+        ));
+    }
     Ok(d)
 }
 

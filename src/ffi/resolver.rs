@@ -75,6 +75,13 @@ pub struct UrvmDiagnostics {
     pub task_scale: f64,
     /// Velocity coordinates the limit stage saturated.
     pub saturated: u32,
+    /// Relative residual of the primary task equation as solved,
+    /// `|J_p zeta - s xp*| / max(|s xp*|, 1e-9)` (`s` = `task_scale`, 2-norms
+    /// over the task rows, `xp*` in m/s and rad/s): about 1e-16 to 1e-10
+    /// where the equation is met, large where the resolver could not meet it
+    /// (a task rank deficient for `pinv_rtol`, a weighted Gram matrix too ill
+    /// conditioned to invert accurately). Unitless, finite, >= 0.
+    pub task_residual: f64,
 }
 
 struct_fields!(UrvmDiagnostics {
@@ -93,15 +100,17 @@ struct_fields!(UrvmDiagnostics {
     ep_all,
     es_all,
     task_scale,
-    saturated
+    saturated,
+    task_residual
 });
 
 // SAFETY: repr(C), starts with u32 struct_size, plain numbers.
 unsafe impl Versioned for UrvmDiagnostics {
     const NAME: &'static str = "UrvmDiagnostics";
-    /// Before the spatial fields, and now.
+    /// Before the spatial fields, before the task residual, and now.
     const KNOWN_SIZES: &'static [usize] = &[
         std::mem::offset_of!(UrvmDiagnostics, tool),
+        std::mem::offset_of!(UrvmDiagnostics, task_residual),
         std::mem::size_of::<UrvmDiagnostics>(),
     ];
 }
@@ -131,6 +140,7 @@ impl From<&Diagnostics> for UrvmDiagnostics {
             es_all: d.es,
             task_scale: d.task_scale,
             saturated: d.saturated,
+            task_residual: d.task_residual,
         }
     }
 }
@@ -155,11 +165,20 @@ impl UrvmDiagnostics {
             es_all,
             task_scale,
             saturated: _,
+            task_residual,
         } = *self;
         check_finite_out(
             "diagnostics",
             &[
-                rho, sigma_min, k, gamma, rho_dot, conflict, damping, task_scale,
+                rho,
+                sigma_min,
+                k,
+                gamma,
+                rho_dot,
+                conflict,
+                damping,
+                task_scale,
+                task_residual,
             ],
         )?;
         check_finite_out("diagnostics.tool", &tool)?;

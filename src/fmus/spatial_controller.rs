@@ -32,7 +32,9 @@
 //!   `.r` (m/s, rad/s, body frame; only those commanded) and the joint rates
 //!   `arm.dq_ref[1..l]`; the reference configuration `x_d(t_k)`
 //!   `vehicle.x_ref` ... `vehicle.qz_ref`, `arm.q_ref[1..l]`; the resolver's
-//!   `rho`, `task_scale`, `saturated`; the tool at `x_d(t_k)` `tool.x`, `.y`,
+//!   `rho`, `task_scale`, `saturated`, `task_residual` (the relative residual
+//!   of the task equation, [`crate::resolver::Diagnostics::task_residual`]);
+//!   the tool at `x_d(t_k)` `tool.x`, `.y`,
 //!   `.z` (and `tool.qw` ... `.qz` for the pose task);
 //! - parameters: `scheme` (a String: one of the schemes' names), the weights
 //!   `resolver.Winv[1..n]`, the gains `resolver.Kp[1..m]`,
@@ -86,7 +88,7 @@ pub struct SpatialControllerLayout {
     pub zeta_ref: u32,
     /// `vehicle.x_ref` ... `arm.q_ref[l]` (`n_coords`).
     pub x_ref: u32,
-    /// `rho`, `task_scale`, `saturated`.
+    /// `rho`, `task_scale`, `saturated`, `task_residual`.
     pub diagnostics: u32,
     /// `tool.x`, `.y`, `.z` (and `tool.qw` ... `.qz` for the pose task).
     pub tool: u32,
@@ -475,6 +477,10 @@ impl SpatialControllerDefinition {
                 "saturated",
                 "Velocity coordinates the limit stage saturated at the last tick",
             ),
+            (
+                "task_residual",
+                "Relative residual |J_p zeta - s xp*| / max(|s xp*|, 1e-9 m/s) of the task equation at the last tick (s = task_scale; about 1e-16..1e-10 where it is met)",
+            ),
         ] {
             t.push(Variable::real(name, "1", what).output(&[]));
         }
@@ -635,7 +641,7 @@ impl Model for SpatialControllerModel {
         }
         let primed = c.has_reference();
         let d = c.diagnostics();
-        let diag = [d.rho, d.task_scale, f64::from(d.saturated)];
+        let diag = [d.rho, d.task_scale, f64::from(d.saturated), d.task_residual];
         for (i, x) in diag.into_iter().enumerate() {
             v.set(l.diagnostics + i as u32, if primed { x } else { 0.0 });
         }

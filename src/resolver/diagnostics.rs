@@ -1,6 +1,13 @@
-//! What one evaluation of the resolver saw and decided.
+//! What one evaluation of the resolver saw and decided, and how well its
+//! result meets the primary task equation.
 
 use crate::task_model::{END_EFFECTOR_LEN, MAX_TASK_ROWS, MAX_VEHICLE_DOF};
+
+/// Smallest task velocity `|s xp*|` that [`Diagnostics::task_residual`] is
+/// taken relative to, in the task velocity's units (m/s for position rows,
+/// rad/s for attitude rows): below it (a task at rest) the residual is
+/// `|J_p zeta - s xp*|` in units of 1 nm/s (nrad/s).
+pub const TASK_RESIDUAL_FLOOR: f64 = 1e-9;
 
 /// What one evaluation of the resolver saw and decided. The arrays have room
 /// for every model; the entries past the model's sizes are 0. The default is
@@ -38,6 +45,50 @@ pub struct Diagnostics {
     pub task_scale: f64,
     /// Velocity coordinates the limit stage saturated (0 without limits).
     pub saturated: u32,
+    /// Relative residual of the primary task equation as solved (Eq. 16:
+    /// `J_p zeta = s xp*`, `s` = [`Diagnostics::task_scale`]),
+    /// `|J_p zeta - s xp*| / max(|s xp*|, TASK_RESIDUAL_FLOOR)`
+    /// ([`TASK_RESIDUAL_FLOOR`]), 2-norms over the `m` task rows (the pose
+    /// task mixes m/s and rad/s as `xp*` does), `zeta` the returned velocity:
+    /// about `1e-16` to `1e-10` where the equation is met; large where the
+    /// resolver could not meet it: a task rank deficient for the rank
+    /// tolerance `pinv_rtol` gets the least-squares solution of Eq. (11), and
+    /// a Gram matrix that is neither proven well conditioned nor proven of
+    /// full rank by its QR leaves a residual of up to `eps cond(G_p)`. Where
+    /// the limit stage scales the task (`s < 1`) the residual is that of the
+    /// scaled equation, the part given up, `(1 - s) xp*`, is what
+    /// `task_scale` reports. Unitless; saturates at `f64::MAX`.
+    pub task_residual: f64,
+}
+
+/// [`Diagnostics::task_residual`] of `zeta` (`n`) for `J_p` (`m x n`,
+/// column-major), `xp*` (`m`) and the task scale `s`: one `m x n`
+/// product and two overflow-safe norms on the stack.
+pub(crate) fn task_residual(jp: &[f64], zeta: &[f64], xp: &[f64], scale: f64) -> f64 {
+    let m = xp.len();
+    let mut r = [0.0; MAX_TASK_ROWS];
+    let mut t = [0.0; MAX_TASK_ROWS];
+    for (col, &zc) in jp.chunks_exact(m).zip(zeta) {
+        for (ri, &ji) in r[..m].iter_mut().zip(col) {
+            *ri += ji * zc;
+        }
+    }
+    for ((ri, ti), &x) in r[..m].iter_mut().zip(&mut t[..m]).zip(xp) {
+        *ti = scale * x;
+        *ri -= *ti;
+    }
+    let rel = norm(&r[..m]) / norm(&t[..m]).max(TASK_RESIDUAL_FLOOR);
+    // A NaN (an infinite J_p zeta less an infinite target) saturates too.
+    rel.min(f64::MAX)
+}
+
+/// `|v|_2`, scaled by `max |v_i|` so that no square overflows.
+fn norm(v: &[f64]) -> f64 {
+    let a = v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+    if a == 0.0 || !a.is_finite() {
+        return a;
+    }
+    a * v.iter().map(|&x| (x / a) * (x / a)).sum::<f64>().sqrt()
 }
 
 impl Default for Diagnostics {
@@ -55,6 +106,7 @@ impl Default for Diagnostics {
             damping: 0.0,
             task_scale: 1.0,
             saturated: 0,
+            task_residual: 0.0,
         }
     }
 }

@@ -63,7 +63,7 @@ mod primary;
 pub mod schemes;
 pub mod shaping;
 
-pub use self::diagnostics::Diagnostics;
+pub use self::diagnostics::{Diagnostics, TASK_RESIDUAL_FLOOR};
 pub use self::memory::{ResolverMemory, StationLatch, StepLatch};
 pub use self::params::{ResolverParams, StationReference};
 pub use self::schemes::Scheme;
@@ -396,6 +396,12 @@ impl<M: TaskModel> Resolver<M> {
             d.rho_dot = r;
         }
         self.limit_stage(&mut d, &xp[..m], out)?;
+        d.task_residual = diagnostics::task_residual(
+            self.model.task_jacobian(&self.kin),
+            out,
+            &xp[..m],
+            d.task_scale,
+        );
 
         if !out.iter().all(|v| v.is_finite()) {
             return Err(Error::Numerical {

@@ -11,14 +11,14 @@ use crate::planar::trajectory::TaskSample;
 use crate::resolver::{Diagnostics, ResolverMemory, StationLatch, StepLatch};
 
 /// Layout tag of a saved memory (first entry).
-pub(super) const MEMORY_TAG: f64 = 20_261_215.01;
+pub(super) const MEMORY_TAG: f64 = 20_261_222.01;
 /// Entries of a saved memory besides the `n_dof`-long vectors: tag, primed,
 /// `h`, saturation bits, the step's time and command (7), the diagnostics
-/// (16), the resolver's memory (13).
+/// (17), the resolver's memory (13).
 pub(super) const MEMORY_SCALARS: usize = 4 + 7 + DIAG_LEN + RESOLVER_MEMORY_LEN;
 /// Vectors of a saved memory: the reference state and a frame's nine.
 pub(super) const MEMORY_VECTORS: usize = 10;
-const DIAG_LEN: usize = 16;
+const DIAG_LEN: usize = 17;
 const RESOLVER_MEMORY_LEN: usize = 13;
 
 pub(super) fn write_diagnostics(w: &mut Writer, d: &Diagnostics) {
@@ -36,6 +36,7 @@ pub(super) fn write_diagnostics(w: &mut Writer, d: &Diagnostics) {
     w.put(f64::from(u8::from(has_conflict)));
     w.put(if has_conflict { d.conflict } else { 0.0 });
     w.put(d.damping);
+    w.put(d.task_residual);
 }
 
 fn read_diagnostics(r: &mut Reader) -> Result<Diagnostics> {
@@ -60,6 +61,13 @@ fn read_diagnostics(r: &mut Reader) -> Result<Diagnostics> {
         f64::NAN
     };
     d.damping = r.finite("diagnostics.damping")?;
+    d.task_residual = r.finite("diagnostics.task_residual")?;
+    if d.task_residual < 0.0 {
+        return Err(invalid_memory(
+            "diagnostics.task_residual",
+            "is negative, which no residual is",
+        ));
+    }
     Ok(d)
 }
 
