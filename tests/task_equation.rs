@@ -6,7 +6,11 @@
 //! singularity. Checked on a recorded state through the Rust API and a
 //! single C API step, and over random states and weights near that
 //! singularity for every scheme, against an independent computation: the
-//! weighted minimum-norm solution from the SVD of `J W^-1/2`.
+//! weighted minimum-norm solution from the SVD of `J W^-1/2`. The
+//! diagnostics' `task_residual` is held to the same independent residual,
+//! shown large where the equation cannot be met (weights that make the task
+//! rank deficient for the rank tolerance), and read the same through the C
+//! API (at both sizes of `UrvmDiagnostics`) and the spatial controller FMU.
 
 use std::ptr::null_mut;
 
@@ -19,6 +23,8 @@ use urvm::task_model::TaskModel;
 use urvm::{Diagnostics, Resolver, ResolverParams, Scheme};
 
 mod common;
+#[path = "common/fmu_host.rs"]
+mod fmu_host;
 use common::Rng;
 
 const URDF: &str = concat!(
@@ -474,4 +480,182 @@ fn a_task_equation_the_resolver_cannot_meet_is_reported_as_missed() {
         }
     }
     assert!(missed >= 12, "{missed}");
+}
+
+#[test]
+fn the_c_api_reports_the_rust_task_residual_at_both_struct_sizes() {
+    // One step on the recorded state through urvm_resolver_step: the
+    // rates and the task residual bit for bit those of Resolver::step; a
+    // caller of the struct before the field (struct_size at its offset)
+    // is served and the field's bytes are left as they were.
+    let model = pose_model();
+    let params = spatial_defaults(&model, Scheme::DexterousStrict);
+    let mut res = Resolver::new(model.clone(), params).unwrap();
+    let reference = SpatialTaskSample::pose(&COMMAND, &[0.0; 6]).unwrap();
+    let mut want = vec![0.0; 10];
+    let dr = res.step(&X, &reference, DT, &mut want).unwrap();
+
+    let ok = |s: UrvmStatus| assert_eq!(s, UrvmStatus::Ok);
+    let mut up: UrvmUrdfParams = unsafe { std::mem::zeroed() };
+    up.struct_size = std::mem::size_of::<UrvmUrdfParams>() as u32;
+    ok(unsafe { urvm_urdf_params_default(&mut up) });
+    up.tip_link = c"tool".as_ptr();
+    up.task = UrvmSpatialTask::Pose as u32;
+    let path = std::ffi::CString::new(URDF).unwrap();
+    let mut m = null_mut();
+    ok(unsafe { urvm_model_create_from_urdf_file(path.as_ptr(), &up, &mut m) });
+    let mut rp: UrvmResolverParams = unsafe { std::mem::zeroed() };
+    rp.struct_size = std::mem::size_of::<UrvmResolverParams>() as u32;
+    ok(unsafe { urvm_resolver_params_default_for_model(m, &mut rp) });
+    let older = std::mem::offset_of!(UrvmDiagnostics, task_residual) as u32;
+    for size in [std::mem::size_of::<UrvmDiagnostics>() as u32, older] {
+        let mut r = null_mut();
+        ok(unsafe { urvm_resolver_create(m, &rp, &mut r) });
+        let (mut zeta, mut next) = ([0.0; 10], [0.0; 11]);
+        let mut d = UrvmDiagnostics {
+            struct_size: size,
+            task_residual: -7.0,
+            ..Default::default()
+        };
+        let vel = [0.0; 6];
+        ok(unsafe {
+            urvm_resolver_step(
+                r,
+                X.as_ptr(),
+                11,
+                COMMAND.as_ptr(),
+                7,
+                vel.as_ptr(),
+                6,
+                DT,
+                URVM_STEP_RESET_REFERENCE,
+                zeta.as_mut_ptr(),
+                10,
+                next.as_mut_ptr(),
+                11,
+                &mut d,
+            )
+        });
+        ok(unsafe { urvm_resolver_free(r) });
+        assert_eq!(d.struct_size, size);
+        for (a, b) in zeta.iter().zip(&want) {
+            assert_eq!(a.to_bits(), b.to_bits(), "zeta {zeta:?} vs {want:?}");
+        }
+        if size == older {
+            assert_eq!(d.task_residual, -7.0, "a field past struct_size is written");
+        } else {
+            eprintln!("C API: task_residual {:.3e}", d.task_residual);
+            assert_eq!(d.task_residual.to_bits(), dr.task_residual.to_bits());
+        }
+    }
+    ok(unsafe { urvm_model_free(m) });
+}
+
+mod fmu {
+    //! The spatial controller FMU in-process (the pose task, through the
+    //! exported fmi2 functions): its `task_residual` output after a tick is
+    //! that of the Rust kinematic loop it runs, bit for bit.
+
+    use std::ffi::{c_void, CString};
+
+    use super::{fmu_host, pose_model, COMMAND, DT, TOL, X};
+    use urvm::control_loop::{KinematicControlLoop, ReferenceSource};
+    use urvm::fmi::functions::*;
+    use urvm::fmi::model::ModelDefinition;
+    use urvm::fmi::structure::Structure;
+    use urvm::fmi::types::*;
+    use urvm::fmi::xml::{fnv1a, FNV_BASIS};
+    use urvm::fmus::fmi2Instantiate;
+    use urvm::fmus::spatial_controller::{SpatialControllerDefinition, MODEL_IDENTIFIER};
+    use urvm::spatial::params::spatial_defaults;
+    use urvm::spatial::SpatialTaskSample;
+    use urvm::{Integrator, Resolver, Scheme};
+
+    extern "C" {
+        fn calloc(n: usize, size: usize) -> *mut c_void;
+        fn free(p: *mut c_void);
+    }
+
+    #[test]
+    fn the_spatial_fmu_outputs_the_rust_task_residual() {
+        if !fmu_host::supported() {
+            eprintln!("skipped: the FMU host's logger is not written for this platform");
+            return;
+        }
+        let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("target/fmu-fuzz")
+            .join(format!("task-residual-{}", std::process::id()))
+            .join("resources");
+        std::fs::create_dir_all(&dir).unwrap();
+        let doc = std::fs::read(super::URDF).unwrap();
+        std::fs::write(dir.join("robot.urdf"), &doc).unwrap();
+        std::fs::write(
+            dir.join(urvm::fmi::structure::STRUCTURE_FILE),
+            format!(
+                "# FMU structure, read by fmi2Instantiate (see src/fmi/structure.rs)\nmodel = {MODEL_IDENTIFIER}\nurdf = robot.urdf\nurdf_fnv = {:016x}\ntip = tool\ntask = pose\n",
+                fnv1a(&doc, FNV_BASIS)
+            ),
+        )
+        .unwrap();
+        let uri = CString::new(format!("file://{}", dir.display())).unwrap();
+        let structure = Structure::from_resource_location(uri.to_str().unwrap()).unwrap();
+        let def = SpatialControllerDefinition::new(&structure).unwrap();
+        let guid = CString::new(urvm::fmi::guid_of(&def)).unwrap();
+        let l = def.layout().clone();
+        let out_vr = def.variables().by_name("task_residual").unwrap().vr;
+        let callbacks = fmi2CallbackFunctions {
+            logger: fmu_host::logger(),
+            allocateMemory: Some(calloc),
+            freeMemory: Some(free),
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
+        };
+        let mut got = f64::NAN;
+        // SAFETY: NUL-terminated strings, a valid callback struct and arrays
+        // of the lengths passed; the instance is freed once.
+        unsafe {
+            let c = fmi2Instantiate(
+                c"residual".as_ptr(),
+                fmi2CoSimulation,
+                guid.as_ptr(),
+                uri.as_ptr(),
+                &callbacks,
+                fmi2False,
+                fmi2False,
+            );
+            assert!(!c.is_null(), "{}", fmu_host::last_message());
+            let s = fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, 10.0)
+                .max(fmi2EnterInitializationMode(c))
+                .max(fmi2ExitInitializationMode(c));
+            assert_eq!(s, 0, "{}", fmu_host::last_message());
+            let x_vr: Vec<u32> = (0..11).map(|i| l.x + i).collect();
+            assert_eq!(fmi2SetReal(c, x_vr.as_ptr(), 11, X.as_ptr()), 0);
+            // cmd.x..z, cmd.vx..vz, cmd.qw..qz, cmd.wx..wz.
+            let mut cmd = [0.0; 13];
+            cmd[..3].copy_from_slice(&COMMAND[..3]);
+            cmd[6..10].copy_from_slice(&COMMAND[3..]);
+            let cmd_vr: Vec<u32> = (0..13).map(|i| l.cmd + i).collect();
+            assert_eq!(fmi2SetReal(c, cmd_vr.as_ptr(), 13, cmd.as_ptr()), 0);
+            let s = fmi2DoStep(c, 0.0, DT, fmi2True);
+            assert_eq!(s, 0, "{}", fmu_host::last_message());
+            assert_eq!(fmi2GetReal(c, &out_vr, 1, &mut got), 0);
+            fmi2FreeInstance(c);
+        }
+        let model = pose_model();
+        let r = Resolver::new(
+            model.clone(),
+            spatial_defaults(&model, Scheme::DexterousStrict),
+        )
+        .unwrap();
+        let mut lp = KinematicControlLoop::new(r, ReferenceSource::Integrated, Integrator::Euler);
+        let reference = SpatialTaskSample::pose(&COMMAND, &[0.0; 6]).unwrap();
+        let d = lp.tick(&X, &reference, DT, false).unwrap();
+        eprintln!(
+            "FMU: task_residual {got:.3e}, Rust loop {:.3e}",
+            d.task_residual
+        );
+        assert_eq!(got.to_bits(), d.task_residual.to_bits());
+        assert!(got <= TOL, "{got:e}");
+        let _ = std::fs::remove_dir_all(dir.parent().unwrap());
+    }
 }
