@@ -167,7 +167,7 @@ fn a_refused_tick_changes_nothing_and_memory_continues_bit_for_bit() {
     let x0 = start(l.model());
     let p0 = tool_position(&l, &x0);
     let len = l.memory_len();
-    assert_eq!(len, 3 + 2 * 11 + 10 + 29 + 13 + 14);
+    assert_eq!(len, 3 + 2 * 11 + 10 + 30 + 13 + 14);
     let mut saved = vec![0.0; len];
     for k in 0..30 {
         l.tick(&x0, &command(p0, k as f64 * DT), DT, false).unwrap();
@@ -240,6 +240,7 @@ fn a_refused_tick_changes_nothing_and_memory_continues_bit_for_bit() {
     let diag = 2 + 22 + 10 + 1;
     cases.push((diag + 28, 3.5)); // saturated count not an integer
     cases.push((diag + 24, 2.0)); // conflict flag
+    cases.push((diag + 29, -1.0)); // task residual negative
     for (i, v) in cases {
         let mut b = saved.clone();
         b[i] = v;
@@ -251,7 +252,7 @@ fn a_refused_tick_changes_nothing_and_memory_continues_bit_for_bit() {
     let mut b = saved.clone();
     assert!(l.restore_memory(&b[..len - 1]).is_err());
     // A non-unit station quaternion in the previous pose.
-    let pose = diag + 29 + 2 + 1;
+    let pose = diag + 30 + 2 + 1;
     b[pose + 3] *= 2.0;
     assert!(l.restore_memory(&b).is_err());
     let mut now = vec![0.0; len];

@@ -419,12 +419,16 @@ pub struct SpatialSummary {
     pub min_task_scale: f64,
     /// Steps in which the limit stage saturated a coordinate.
     pub saturated_steps: f64,
+    /// Largest relative residual of the task equation
+    /// ([`crate::resolver::Diagnostics::task_residual`]) over the recorded
+    /// steps.
+    pub max_task_residual: f64,
 }
 
 impl SpatialSummary {
     /// Every figure with its field name (the rows of `urvm simulate
     /// --summary-csv` for a spatial run).
-    pub fn fields(&self) -> [(&'static str, f64); 19] {
+    pub fn fields(&self) -> [(&'static str, f64); 20] {
         [
             ("duration", self.duration),
             ("in_reach_time", self.in_reach_time),
@@ -451,6 +455,7 @@ impl SpatialSummary {
             ("max_box_excess", self.max_box_excess),
             ("min_task_scale", self.min_task_scale),
             ("saturated_steps", self.saturated_steps),
+            ("max_task_residual", self.max_task_residual),
         ]
     }
 
@@ -528,6 +533,7 @@ impl SpatialRun {
             "task_scale",
             "saturated",
             "box_excess",
+            "task_residual",
         ] {
             columns.push(c.to_string());
         }
@@ -572,6 +578,7 @@ impl SpatialRun {
             d.task_scale,
             d.saturated as f64,
             excess,
+            d.task_residual,
         ]);
     }
 
@@ -584,10 +591,11 @@ impl SpatialRun {
         let iz = ix + nc;
         let ipd = iz + n;
         let icol = |s: &Self, name: &str| s.index(name).expect("column");
-        let (iscale, isat, iexcess) = (
+        let (iscale, isat, iexcess, iresidual) = (
             icol(self, "task_scale"),
             icol(self, "saturated"),
             icol(self, "box_excess"),
+            icol(self, "task_residual"),
         );
         let mut f = SpatialSummary {
             in_reach_time: self.in_reach_time,
@@ -653,6 +661,7 @@ impl SpatialRun {
             }
             f.max_box_excess = f.max_box_excess.max(r[iexcess]);
             f.min_task_scale = f.min_task_scale.min(r[iscale]);
+            f.max_task_residual = f.max_task_residual.max(r[iresidual]);
             if r[isat] > 0.0 {
                 f.saturated_steps += 1.0;
             }
