@@ -82,8 +82,13 @@ pub(crate) fn task_residual(jp: &[f64], zeta: &[f64], xp: &[f64], scale: f64) ->
     rel.min(f64::MAX)
 }
 
-/// `|v|_2`, scaled by `max |v_i|` so that no square overflows.
+/// `|v|_2`: the sum of squares where it neither overflows nor leaves the
+/// normal range, else scaled by `max |v_i|`.
 fn norm(v: &[f64]) -> f64 {
+    let ss: f64 = v.iter().map(|&x| x * x).sum();
+    if ss.is_finite() && ss >= f64::MIN_POSITIVE {
+        return ss.sqrt();
+    }
     let a = v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
     if a == 0.0 || !a.is_finite() {
         return a;
@@ -108,5 +113,36 @@ impl Default for Diagnostics {
             saturated: 0,
             task_residual: 0.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_residual_norms_neither_overflow_nor_underflow() {
+        for scale in [1e-300, 1e-160, 1.0, 1e160, 1e300] {
+            let v = [3.0 * scale, -4.0 * scale];
+            let want = 5.0 * scale;
+            assert!(
+                (norm(&v) - want).abs() <= 4.0 * f64::EPSILON * want,
+                "{scale:e}"
+            );
+        }
+        assert_eq!(norm(&[0.0, 0.0]), 0.0);
+        // J = [1 0; 0 2], zeta = [1, 1], xp* = [1, 1]: r = [0, 1].
+        let jp = [1.0, 0.0, 0.0, 2.0];
+        let r = task_residual(&jp, &[1.0, 1.0], &[1.0, 1.0], 1.0);
+        assert!((r - 1.0 / 2f64.sqrt()).abs() <= 1e-15, "{r}");
+        // Scaled by s = 0.5: r = [0.5, 1.5] against |[0.5, 0.5]|.
+        let r = task_residual(&jp, &[1.0, 1.0], &[1.0, 1.0], 0.5);
+        assert!((r - (2.5f64 / 0.5).sqrt()).abs() <= 1e-14, "{r}");
+        // At rest the floor: |[1e-12, 0]| / 1e-9.
+        let r = task_residual(&jp, &[1e-12, 0.0], &[0.0, 0.0], 1.0);
+        assert!((r - 1e-3).abs() <= 1e-18, "{r}");
+        // An overflowing product saturates.
+        let r = task_residual(&jp, &[f64::MAX, f64::MAX], &[1.0, 1.0], 1.0);
+        assert_eq!(r, f64::MAX);
     }
 }
