@@ -89,14 +89,45 @@ fn relative_residual(j: &DMatrix<f64>, zeta: &[f64], xp: &DVector<f64>) -> f64 {
     (j * DVector::from_column_slice(zeta) - xp).norm() / xp.norm()
 }
 
-#[test]
-fn the_pose_task_meets_its_equation_near_the_wrist_singularity() {
+/// `Resolver::step` on the recorded state with the defaults of the pose
+/// model (`dexterous-strict`): the model, its parameters, `zeta` and the
+/// diagnostics.
+fn recorded_step() -> (
+    SpatialModel,
+    ResolverParams<VehiclePose>,
+    Vec<f64>,
+    Diagnostics,
+) {
     let model = pose_model();
     let params = spatial_defaults(&model, Scheme::DexterousStrict);
     let mut res = Resolver::new(model.clone(), params.clone()).unwrap();
     let reference = SpatialTaskSample::pose(&COMMAND, &[0.0; 6]).unwrap();
     let mut zeta = vec![0.0; TaskModel::n_dof(&model)];
     let d = res.step(&X, &reference, DT, &mut zeta).unwrap();
+    (model, params, zeta, d)
+}
+
+/// Weights as the random cases draw them: vehicle position `10^[-2, 0]`,
+/// attitude `10^[-10, -6]`, joints `10^[-1, 1]`.
+fn random_weights(rng: &mut Rng, params: &mut ResolverParams<VehiclePose>) {
+    for (i, w) in params.winv.iter_mut().enumerate() {
+        *w = 10f64.powf(match i {
+            0..=2 => rng.uniform(-2.0, 0.0),
+            3..=5 => rng.uniform(-10.0, -6.0),
+            _ => rng.uniform(-1.0, 1.0),
+        });
+    }
+}
+
+/// The commanded task velocity `xp_d'` of `reference` (linear, angular).
+fn commanded_velocity(reference: &SpatialTaskSample) -> [f64; 6] {
+    let (v, w) = (reference.velocity, reference.angular_velocity);
+    [v[0], v[1], v[2], w[0], w[1], w[2]]
+}
+
+#[test]
+fn the_pose_task_meets_its_equation_near_the_wrist_singularity() {
+    let (model, params, zeta, d) = recorded_step();
     assert_eq!(d.task_scale, 1.0, "the task is kept whole");
     let xp = task_velocity(&params, &d, &[0.0; 6]);
     let j = jacobian(&model, &X);
@@ -112,8 +143,11 @@ fn the_pose_task_meets_its_equation_near_the_wrist_singularity() {
     );
 }
 
-#[test]
-fn a_c_api_pose_step_meets_its_equation_near_the_wrist_singularity() {
+/// One `urvm_resolver_step` on the recorded state with the C API's
+/// defaults for the pose model (`dexterous-strict`), the diagnostics at
+/// `struct_size` with `task_residual` preset to `preset`: the rates and
+/// the diagnostics.
+fn c_pose_step(struct_size: u32, preset: f64) -> ([f64; 10], UrvmDiagnostics) {
     let ok = |s: UrvmStatus| assert_eq!(s, UrvmStatus::Ok);
     let mut up: UrvmUrdfParams = unsafe { std::mem::zeroed() };
     up.struct_size = std::mem::size_of::<UrvmUrdfParams>() as u32;
@@ -131,7 +165,8 @@ fn a_c_api_pose_step_meets_its_equation_near_the_wrist_singularity() {
     ok(unsafe { urvm_resolver_create(m, &rp, &mut r) });
     let (mut zeta, mut next) = ([0.0; 10], [0.0; 11]);
     let mut d = UrvmDiagnostics {
-        struct_size: std::mem::size_of::<UrvmDiagnostics>() as u32,
+        struct_size,
+        task_residual: preset,
         ..Default::default()
     };
     let vel = [0.0; 6];
@@ -155,6 +190,12 @@ fn a_c_api_pose_step_meets_its_equation_near_the_wrist_singularity() {
     });
     ok(unsafe { urvm_resolver_free(r) });
     ok(unsafe { urvm_model_free(m) });
+    (zeta, d)
+}
+
+#[test]
+fn a_c_api_pose_step_meets_its_equation_near_the_wrist_singularity() {
+    let (zeta, d) = c_pose_step(std::mem::size_of::<UrvmDiagnostics>() as u32, 0.0);
     assert_eq!(d.task_scale, 1.0, "the task is kept whole");
     let model = pose_model();
     let params = spatial_defaults(&model, Scheme::DexterousStrict);
@@ -250,13 +291,7 @@ fn every_scheme_meets_the_pose_task_equation_near_the_wrist_singularity_whatever
         let x = near_singular_state(&mut rng);
         let reference = command_near(&mut rng, &model, &x);
         let mut params = defaults.clone();
-        for (i, w) in params.winv.iter_mut().enumerate() {
-            *w = 10f64.powf(match i {
-                0..=2 => rng.uniform(-2.0, 0.0),
-                3..=5 => rng.uniform(-10.0, -6.0),
-                _ => rng.uniform(-1.0, 1.0),
-            });
-        }
+        random_weights(&mut rng, &mut params);
         let j = jacobian(&model, &x);
         let s = weighted_singular_values(&j, &params.winv);
         let cond = s[0] / s[5];
@@ -264,14 +299,7 @@ fn every_scheme_meets_the_pose_task_equation_near_the_wrist_singularity_whatever
             continue;
         }
         max_cond = max_cond.max(cond);
-        let v = [
-            reference.velocity[0],
-            reference.velocity[1],
-            reference.velocity[2],
-            reference.angular_velocity[0],
-            reference.angular_velocity[1],
-            reference.angular_velocity[2],
-        ];
+        let v = commanded_velocity(&reference);
         for scheme in Scheme::ALL {
             params.scheme = scheme;
             let mut res = Resolver::new(model.clone(), params.clone()).unwrap();
@@ -336,12 +364,7 @@ fn the_reported_task_residual_is_the_relative_residual_of_the_task_equation() {
     // diagnostics' task_residual equals the independent computation within
     // the rounding of the two; it is at most 1e-10 where the task is of full
     // rank by the SVD of J W^-1/2.
-    let model = pose_model();
-    let defaults = spatial_defaults(&model, Scheme::DexterousStrict);
-    let mut res = Resolver::new(model.clone(), defaults.clone()).unwrap();
-    let reference = SpatialTaskSample::pose(&COMMAND, &[0.0; 6]).unwrap();
-    let mut zeta = vec![0.0; 10];
-    let d = res.step(&X, &reference, DT, &mut zeta).unwrap();
+    let (model, defaults, mut zeta, d) = recorded_step();
     let xp = task_velocity(&defaults, &d, &[0.0; 6]);
     let j = jacobian(&model, &X);
     let (want, slack) = independent_residual(&j, &zeta, &xp, d.task_scale);
@@ -370,24 +393,11 @@ fn the_reported_task_residual_is_the_relative_residual_of_the_task_equation() {
             }
         }
         let mut params = defaults.clone();
-        for (i, w) in params.winv.iter_mut().enumerate() {
-            *w = 10f64.powf(match i {
-                0..=2 => rng.uniform(-2.0, 0.0),
-                3..=5 => rng.uniform(-10.0, -6.0),
-                _ => rng.uniform(-1.0, 1.0),
-            });
-        }
+        random_weights(&mut rng, &mut params);
         let j = jacobian(&model, &x);
         let s = weighted_singular_values(&j, &params.winv);
         let full_rank = s[5] * s[5] > params.pinv_rtol * s[0] * s[0];
-        let v = [
-            reference.velocity[0],
-            reference.velocity[1],
-            reference.velocity[2],
-            reference.angular_velocity[0],
-            reference.angular_velocity[1],
-            reference.angular_velocity[2],
-        ];
+        let v = commanded_velocity(&reference);
         for scheme in Scheme::ALL {
             params.scheme = scheme;
             let mut res = Resolver::new(model.clone(), params.clone()).unwrap();
@@ -488,55 +498,10 @@ fn the_c_api_reports_the_rust_task_residual_at_both_struct_sizes() {
     // rates and the task residual bit for bit those of Resolver::step; a
     // caller of the struct before the field (struct_size at its offset)
     // is served and the field's bytes are left as they were.
-    let model = pose_model();
-    let params = spatial_defaults(&model, Scheme::DexterousStrict);
-    let mut res = Resolver::new(model.clone(), params).unwrap();
-    let reference = SpatialTaskSample::pose(&COMMAND, &[0.0; 6]).unwrap();
-    let mut want = vec![0.0; 10];
-    let dr = res.step(&X, &reference, DT, &mut want).unwrap();
-
-    let ok = |s: UrvmStatus| assert_eq!(s, UrvmStatus::Ok);
-    let mut up: UrvmUrdfParams = unsafe { std::mem::zeroed() };
-    up.struct_size = std::mem::size_of::<UrvmUrdfParams>() as u32;
-    ok(unsafe { urvm_urdf_params_default(&mut up) });
-    up.tip_link = c"tool".as_ptr();
-    up.task = UrvmSpatialTask::Pose as u32;
-    let path = std::ffi::CString::new(URDF).unwrap();
-    let mut m = null_mut();
-    ok(unsafe { urvm_model_create_from_urdf_file(path.as_ptr(), &up, &mut m) });
-    let mut rp: UrvmResolverParams = unsafe { std::mem::zeroed() };
-    rp.struct_size = std::mem::size_of::<UrvmResolverParams>() as u32;
-    ok(unsafe { urvm_resolver_params_default_for_model(m, &mut rp) });
+    let (_, _, want, dr) = recorded_step();
     let older = std::mem::offset_of!(UrvmDiagnostics, task_residual) as u32;
     for size in [std::mem::size_of::<UrvmDiagnostics>() as u32, older] {
-        let mut r = null_mut();
-        ok(unsafe { urvm_resolver_create(m, &rp, &mut r) });
-        let (mut zeta, mut next) = ([0.0; 10], [0.0; 11]);
-        let mut d = UrvmDiagnostics {
-            struct_size: size,
-            task_residual: -7.0,
-            ..Default::default()
-        };
-        let vel = [0.0; 6];
-        ok(unsafe {
-            urvm_resolver_step(
-                r,
-                X.as_ptr(),
-                11,
-                COMMAND.as_ptr(),
-                7,
-                vel.as_ptr(),
-                6,
-                DT,
-                URVM_STEP_RESET_REFERENCE,
-                zeta.as_mut_ptr(),
-                10,
-                next.as_mut_ptr(),
-                11,
-                &mut d,
-            )
-        });
-        ok(unsafe { urvm_resolver_free(r) });
+        let (zeta, d) = c_pose_step(size, -7.0);
         assert_eq!(d.struct_size, size);
         for (a, b) in zeta.iter().zip(&want) {
             assert_eq!(a.to_bits(), b.to_bits(), "zeta {zeta:?} vs {want:?}");
@@ -548,7 +513,6 @@ fn the_c_api_reports_the_rust_task_residual_at_both_struct_sizes() {
             assert_eq!(d.task_residual.to_bits(), dr.task_residual.to_bits());
         }
     }
-    ok(unsafe { urvm_model_free(m) });
 }
 
 mod fmu {
@@ -556,7 +520,7 @@ mod fmu {
     //! exported fmi2 functions): its `task_residual` output after a tick is
     //! that of the Rust kinematic loop it runs, bit for bit.
 
-    use std::ffi::{c_void, CString};
+    use std::ffi::CString;
 
     use super::{fmu_host, pose_model, COMMAND, DT, TOL, X};
     use urvm::control_loop::{KinematicControlLoop, ReferenceSource};
@@ -570,11 +534,6 @@ mod fmu {
     use urvm::spatial::params::spatial_defaults;
     use urvm::spatial::SpatialTaskSample;
     use urvm::{Integrator, Resolver, Scheme};
-
-    extern "C" {
-        fn calloc(n: usize, size: usize) -> *mut c_void;
-        fn free(p: *mut c_void);
-    }
 
     #[test]
     fn the_spatial_fmu_outputs_the_rust_task_residual() {
@@ -603,13 +562,7 @@ mod fmu {
         let guid = CString::new(urvm::fmi::guid_of(&def)).unwrap();
         let l = def.layout().clone();
         let out_vr = def.variables().by_name("task_residual").unwrap().vr;
-        let callbacks = fmi2CallbackFunctions {
-            logger: fmu_host::logger(),
-            allocateMemory: Some(calloc),
-            freeMemory: Some(free),
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
+        let callbacks = fmu_host::callbacks();
         let mut got = f64::NAN;
         // SAFETY: NUL-terminated strings, a valid callback struct and arrays
         // of the lengths passed; the instance is freed once.

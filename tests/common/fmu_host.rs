@@ -170,6 +170,18 @@ extern "C" {
     fn free(p: *mut c_void);
 }
 
+/// The callbacks this host hands to `fmi2Instantiate`: [`logger`], `calloc`
+/// and `free`, no step-finished callback, no environment.
+pub fn callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: logger(),
+        allocateMemory: Some(calloc),
+        freeMemory: Some(free),
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
+}
+
 #[cold]
 #[inline(never)]
 fn failed(function: &str, status: fmi2Status, t: f64) -> ! {
@@ -309,13 +321,7 @@ impl Fmu {
     /// `fmi2Instantiate` (Co-Simulation, this build's GUID), then
     /// [`Fmu::initialize`].
     pub fn new(setup: Setup) -> Fmu {
-        let callbacks = Box::new(fmi2CallbackFunctions {
-            logger: logger(),
-            allocateMemory: Some(calloc),
-            freeMemory: Some(free),
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        });
+        let callbacks = Box::new(callbacks());
         assert!(
             callbacks.logger.is_some(),
             "the FMU host's logger is written for Linux on x86_64 and aarch64 only"
