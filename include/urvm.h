@@ -818,7 +818,7 @@ typedef struct UrvmDiagnostics {
   uint32_t saturated;
   /**
    * Relative residual of the primary task equation as solved,
-   * `|J_p zeta - s xp*| / max(|s xp*|, 1e-9)` (`s` = `task_scale`, 2-norms
+   * `|J_p zeta - s xp*| / max(|s xp*|, 1e-6)` (`s` = `task_scale`, 2-norms
    * over the task rows, `xp*` in m/s and rad/s): about 1e-16 to 1e-10
    * where the equation is met, large where the resolver could not meet it
    * (a task rank deficient for `pinv_rtol`, a weighted Gram matrix too ill

@@ -343,9 +343,9 @@ fn every_scheme_meets_the_pose_task_equation_near_the_wrist_singularity_whatever
 }
 
 /// [`Diagnostics::task_residual`] computed independently: `|J zeta - s xp*|
-/// / max(|s xp*|, 1e-9)` with nalgebra's product and norms, and the bound
+/// / max(|s xp*|, 1e-6)` with nalgebra's product and norms, and the bound
 /// on the difference of two roundings of it, `4 eps (|J|_F |zeta| + |s
-/// xp*|) / max(|s xp*|, 1e-9)` (the residual of a met equation is itself
+/// xp*|) / max(|s xp*|, 1e-6)` (the residual of a met equation is itself
 /// of that order, so it agrees with its recomputation only to it).
 fn independent_residual(j: &DMatrix<f64>, zeta: &[f64], xp: &DVector<f64>, s: f64) -> (f64, f64) {
     let z = DVector::from_column_slice(zeta);

@@ -479,7 +479,7 @@ impl SpatialControllerDefinition {
             ),
             (
                 "task_residual",
-                "Relative residual |J_p zeta - s xp*| / max(|s xp*|, 1e-9 m/s) of the task equation at the last tick (s = task_scale; about 1e-16..1e-10 where it is met)",
+                "Relative residual |J_p zeta - s xp*| / max(|s xp*|, 1e-6 m/s) of the task equation at the last tick (s = task_scale; about 1e-16..1e-10 where it is met)",
             ),
         ] {
             t.push(Variable::real(name, "1", what).output(&[]));

@@ -5,9 +5,13 @@ use crate::task_model::{END_EFFECTOR_LEN, MAX_TASK_ROWS, MAX_VEHICLE_DOF};
 
 /// Smallest task velocity `|s xp*|` that [`Diagnostics::task_residual`] is
 /// taken relative to, in the task velocity's units (m/s for position rows,
-/// rad/s for attitude rows): below it (a task at rest) the residual is
-/// `|J_p zeta - s xp*|` in units of 1 nm/s (nrad/s).
-pub const TASK_RESIDUAL_FLOOR: f64 = 1e-9;
+/// rad/s for attitude rows): below it (a tool at rest, 1 um/s and 1 urad/s)
+/// the residual is `|J_p zeta - s xp*|` in units of 1 um/s (urad/s). The
+/// rounding of `J_p zeta` alone is `eps |J_p| |zeta|`, about `4e-17` m/s for
+/// the reference system holding station at rest, so a met equation at rest
+/// reads about `4e-11`, while the pose task's miss of `4.6e-8` m/s at
+/// `|xp*| = 3.1e-9` near the wrist singularity reads `4.6e-2`.
+pub const TASK_RESIDUAL_FLOOR: f64 = 1e-6;
 
 /// What one evaluation of the resolver saw and decided. The arrays have room
 /// for every model; the entries past the model's sizes are 0. The default is
@@ -138,9 +142,9 @@ mod tests {
         // Scaled by s = 0.5: r = [0.5, 1.5] against |[0.5, 0.5]|.
         let r = task_residual(&jp, &[1.0, 1.0], &[1.0, 1.0], 0.5);
         assert!((r - (2.5f64 / 0.5).sqrt()).abs() <= 1e-14, "{r}");
-        // At rest the floor: |[1e-12, 0]| / 1e-9.
+        // At rest the floor: |[1e-12, 0]| / 1e-6.
         let r = task_residual(&jp, &[1e-12, 0.0], &[0.0, 0.0], 1.0);
-        assert!((r - 1e-3).abs() <= 1e-18, "{r}");
+        assert!((r - 1e-6).abs() <= 1e-21, "{r}");
         // An overflowing product saturates.
         let r = task_residual(&jp, &[f64::MAX, f64::MAX], &[1.0, 1.0], 1.0);
         assert_eq!(r, f64::MAX);
