@@ -3,7 +3,7 @@
 //! 1, values to be finite and the entries of an absent item to be the +0.0
 //! the writer puts there, so that a buffer no loop wrote is refused before
 //! anything is applied (and an accepted one is saved again bit for bit). The layouts themselves live with the loops
-//! ([`super::kinematic_memory`], the planar torque-level loop's).
+//! ([`super::kinematic_memory`], [`super::torque_memory`]).
 
 use crate::error::{check_finite, Error, Result};
 
@@ -59,6 +59,16 @@ impl<'a> Reader<'a> {
         let v = self.get();
         if v.is_finite() {
             Ok(v)
+        } else {
+            Err(invalid_memory(what, "is not finite"))
+        }
+    }
+
+    /// The next `n` values, each finite.
+    pub(crate) fn finite_slice(&mut self, n: usize, what: &'static str) -> Result<&'a [f64]> {
+        let s = self.take(n);
+        if s.iter().all(|v| v.is_finite()) {
+            Ok(s)
         } else {
             Err(invalid_memory(what, "is not finite"))
         }

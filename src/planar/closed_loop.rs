@@ -68,11 +68,11 @@
 //! `H` = 1 ms and 10 ms; the largest end-effector error is 2.6e-5 m and
 //! 2.8e-4 m with the delay, 1.9e-5 m and 2.0e-4 m without.
 
+use crate::control_loop::Interp;
 pub use crate::control_loop::ReferenceSource;
 use crate::control_loop::{Integrator, StepInfo};
 use crate::error::{check_finite, Error, Result};
 use crate::planar::control::{ComputedTorque, ComputedTorqueConfig};
-pub(crate) use crate::planar::control_loop::Interp;
 use crate::planar::control_loop::{ControlLoop, ControlLoopConfig, Interpolation, StepTimes};
 use crate::planar::dynamics::{
     Disturbances, DynamicsParams, Plant, SaturationReport, UrvmDynamics,
