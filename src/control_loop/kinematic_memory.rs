@@ -15,7 +15,10 @@
 //! with `L` = [`StationMemory::LEN`]. Every flag is checked to be 0 or 1 and
 //! every value finite before anything is applied; nothing allocates.
 
-use super::memory::{invalid_memory, Reader, Writer};
+use super::memory::{
+    invalid_memory, put_conflict_damping, put_figures, read_conflict_damping, read_figures, Reader,
+    Writer,
+};
 use crate::error::Result;
 use crate::resolver::{Diagnostics, ResolverMemory, StationLatch, StepLatch};
 use crate::task_model::{END_EFFECTOR_LEN, MAX_TASK_ROWS, MAX_VEHICLE_DOF};
@@ -79,7 +82,7 @@ impl KinematicFrame {
 
 /// Entries of a memory of a loop with `n_coords`, `n_dof` and station `S`.
 pub(super) fn memory_len<S: StationMemory>(n_coords: usize, n_dof: usize) -> usize {
-    3 + 2 * n_coords + n_dof + DIAG_LEN + 13 + 2 * S::LEN
+    3 + 2 * n_coords + n_dof + DIAG_LEN + resolver_memory_len::<S>()
 }
 
 /// Write a memory (`buf` of [`memory_len`]).
@@ -103,15 +106,11 @@ pub(super) fn save<S: StationMemory>(
 }
 
 fn write_diagnostics(w: &mut Writer, d: &Diagnostics) {
-    w.slice(&[d.rho, d.sigma_min, d.k, d.gamma, d.rho_dot]);
+    put_figures(w, d);
     w.slice(&d.end_effector);
     w.slice(&d.ep);
     w.slice(&d.es);
-    // `conflict` is NaN for the schemes that have none.
-    let has_conflict = !d.conflict.is_nan();
-    w.put(f64::from(u8::from(has_conflict)));
-    w.put(if has_conflict { d.conflict } else { 0.0 });
-    w.put(d.damping);
+    put_conflict_damping(w, d);
     w.put(d.task_scale);
     w.put(f64::from(d.saturated));
 }
@@ -156,6 +155,44 @@ fn write_resolver_memory<S: StationMemory>(w: &mut Writer, m: &ResolverMemory<S>
             }
         }
     }
+}
+
+/// Entries of a resolver's memory on its own, in the layout of its section of
+/// a kinematic loop's memory (see the module docs): `13 + 2 L`.
+pub const fn resolver_memory_len<S: StationMemory>() -> usize {
+    13 + 2 * S::LEN
+}
+
+/// Write a resolver's memory into `buf` ([`resolver_memory_len`] long), as
+/// its section of a loop's memory. Does not allocate.
+pub fn save_resolver_memory<S: StationMemory>(
+    memory: &ResolverMemory<S>,
+    buf: &mut [f64],
+) -> Result<()> {
+    crate::error::check_len(
+        "resolver memory buffer",
+        resolver_memory_len::<S>(),
+        buf.len(),
+    )?;
+    let mut w = Writer { buf, pos: 0 };
+    write_resolver_memory(&mut w, memory);
+    debug_assert_eq!(w.pos, w.buf.len());
+    Ok(())
+}
+
+/// The resolver's memory of `buf` (as [`save_resolver_memory`] writes it),
+/// checked as a loop's memory is: flags 0 or 1, values finite, the entries of
+/// an absent item +0.0; anything no resolver could have written is refused.
+pub fn parse_resolver_memory<S: StationMemory>(buf: &[f64]) -> Result<ResolverMemory<S>> {
+    crate::error::check_len(
+        "resolver memory buffer",
+        resolver_memory_len::<S>(),
+        buf.len(),
+    )?;
+    let mut r = Reader { buf, pos: 0 };
+    let memory = read_resolver_memory(&mut r)?;
+    debug_assert_eq!(r.pos, buf.len());
+    Ok(memory)
 }
 
 /// The parts of a checked memory buffer.
@@ -211,24 +248,11 @@ pub(super) fn parse<S: StationMemory>(
 }
 
 fn read_diagnostics(r: &mut Reader, n_dof: usize) -> Result<Diagnostics> {
-    let mut d = Diagnostics {
-        rho: r.finite("diagnostics.rho")?,
-        sigma_min: r.finite("diagnostics.sigma_min")?,
-        k: r.finite("diagnostics.k")?,
-        gamma: r.finite("diagnostics.gamma")?,
-        rho_dot: r.finite("diagnostics.rho_dot")?,
-        ..Diagnostics::default()
-    };
+    let mut d = read_figures(r)?;
     d.end_effector = r.array("diagnostics.end_effector")?;
     d.ep = r.array("diagnostics.ep")?;
     d.es = r.array("diagnostics.es")?;
-    d.conflict = if r.flag("diagnostics.conflict flag")? {
-        r.finite("diagnostics.conflict")?
-    } else {
-        r.unused(1, "diagnostics.conflict")?;
-        f64::NAN
-    };
-    d.damping = r.finite("diagnostics.damping")?;
+    read_conflict_damping(r, &mut d)?;
     d.task_scale = r.finite("diagnostics.task_scale")?;
     let s = r.finite("diagnostics.saturated")?;
     if !(s >= 0.0 && s <= n_dof as f64 && s.fract() == 0.0) {

@@ -6,6 +6,7 @@
 //! ([`super::kinematic_memory`], [`super::torque_memory`]).
 
 use crate::error::{check_finite, Error, Result};
+use crate::resolver::Diagnostics;
 
 pub(crate) struct Writer<'a> {
     pub(crate) buf: &'a mut [f64],
@@ -116,6 +117,45 @@ impl<'a> Reader<'a> {
             Ok(None)
         }
     }
+}
+
+/// The five figures that open every saved diagnostics record: `rho`,
+/// `sigma_min`, `k`, `gamma`, `rho_dot`.
+pub(crate) fn put_figures(w: &mut Writer, d: &Diagnostics) {
+    w.slice(&[d.rho, d.sigma_min, d.k, d.gamma, d.rho_dot]);
+}
+
+/// The diagnostics of [`put_figures`]' entries, the rest default.
+pub(crate) fn read_figures(r: &mut Reader) -> Result<Diagnostics> {
+    Ok(Diagnostics {
+        rho: r.finite("diagnostics.rho")?,
+        sigma_min: r.finite("diagnostics.sigma_min")?,
+        k: r.finite("diagnostics.k")?,
+        gamma: r.finite("diagnostics.gamma")?,
+        rho_dot: r.finite("diagnostics.rho_dot")?,
+        ..Diagnostics::default()
+    })
+}
+
+/// The conflict (a flag and the value: `conflict` is NaN for the schemes that
+/// have none) and the damping of a diagnostics record.
+pub(crate) fn put_conflict_damping(w: &mut Writer, d: &Diagnostics) {
+    let has_conflict = !d.conflict.is_nan();
+    w.put(f64::from(u8::from(has_conflict)));
+    w.put(if has_conflict { d.conflict } else { 0.0 });
+    w.put(d.damping);
+}
+
+/// Read [`put_conflict_damping`]'s entries into `d`.
+pub(crate) fn read_conflict_damping(r: &mut Reader, d: &mut Diagnostics) -> Result<()> {
+    d.conflict = if r.flag("diagnostics.conflict flag")? {
+        r.finite("diagnostics.conflict")?
+    } else {
+        r.unused(1, "diagnostics.conflict")?;
+        f64::NAN
+    };
+    d.damping = r.finite("diagnostics.damping")?;
+    Ok(())
 }
 
 pub(crate) fn invalid_memory(what: &'static str, why: &str) -> Error {

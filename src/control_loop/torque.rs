@@ -241,6 +241,7 @@ where
             n_dof: model.n_dof(),
             n_velocity: law.n_velocity(),
             n_outputs: law.n_outputs(),
+            n_demand: law.n_demand(),
             task_rows: model.task_rows(),
             n_vehicle: model.n_vehicle(),
             limits: model.has_limits(),
@@ -377,10 +378,25 @@ where
     /// One control tick at the measured state `(q, qd)` (configuration and
     /// generalised velocity) with the pilot's `command` (held over the tick),
     /// for a sample time `h` (s): see the module docs. `reset_reference` sets
-    /// `x_d` to the measured `q` first (as the first tick does). On error
+    /// `x_d` to the measured `q` first (as the first tick does). The tick's
+    /// time is 0 ([`TorqueControlLoop::tick_at`] with `t = 0`). On error
     /// nothing changes.
     pub fn tick(
         &mut self,
+        q: &[f64],
+        qd: &[f64],
+        command: &M::Reference,
+        h: f64,
+        reset_reference: bool,
+    ) -> Result<Tick<L::Saturation>> {
+        self.tick_at(0.0, q, qd, command, h, reset_reference)
+    }
+
+    /// [`TorqueControlLoop::tick`] at the time `t` (s): the time of the
+    /// step's record and the one the law evaluates its environment at.
+    pub fn tick_at(
+        &mut self,
+        t: f64,
         q: &[f64],
         qd: &[f64],
         command: &M::Reference,
@@ -391,8 +407,8 @@ where
         check_finite("qd", qd)?;
         M::check_reference(command)?;
         let cmd = *command;
-        self.prepare(q, StepTimes::single(0.0, h), reset_reference, |_| cmd)?;
-        if let Err(e) = self.control_at_tick(q, qd) {
+        self.prepare(q, StepTimes::single(t, h), reset_reference, |_| cmd)?;
+        if let Err(e) = self.control_at_tick(t, q, qd) {
             self.reference.rollback();
             return Err(e);
         }
@@ -404,11 +420,11 @@ where
     }
 
     /// Eq. 22 at the measured state with the prepared reference at `t_k`.
-    fn control_at_tick(&mut self, q: &[f64], qd: &[f64]) -> Result<()> {
+    fn control_at_tick(&mut self, t: f64, q: &[f64], qd: &[f64]) -> Result<()> {
         let f = &mut self.next;
         let v_d = self.law.lift(&f.v0, &mut self.lifted_v);
         let a_d = self.law.lift(&f.acc, &mut self.lifted_a);
-        let sat = self.law.step(q, qd, &f.q0, v_d, a_d, &mut f.tau)?;
+        let sat = self.law.step(t, q, qd, &f.q0, v_d, a_d, &mut f.tau)?;
         if !f.tau.iter().all(|v| v.is_finite()) {
             return Err(Error::Numerical {
                 what: "the actuator command is not finite".into(),

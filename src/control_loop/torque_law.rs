@@ -38,6 +38,12 @@ pub trait TorqueLaw<M: TaskModel>: Clone + Debug {
     fn n_velocity(&self) -> usize;
     /// Length of the actuator command `tau`.
     fn n_outputs(&self) -> usize;
+    /// Length of the command before saturation ([`TorqueLaw::demand`]): `tau`'s
+    /// by default; a law that allocates a wrench to thrusters demands the
+    /// generalised force (`6 + l`) and outputs thrusts.
+    fn n_demand(&self) -> usize {
+        self.n_outputs()
+    }
     /// The generalised velocity of the resolver's `zeta` (`n_dof` long): the
     /// identity (`zeta` itself) by default; otherwise written into `scratch`
     /// ([`TorqueLaw::n_velocity`] long) and returned.
@@ -45,11 +51,15 @@ pub trait TorqueLaw<M: TaskModel>: Clone + Debug {
         let _ = scratch;
         zeta
     }
-    /// Eq. 22 at the measured state `(x, v)` tracking `(x_d, v_d, a_d)`:
-    /// `tau` written (clipped if the law is configured to), the clipped
-    /// channels returned. Refuses inputs of the wrong length or not finite.
+    /// Eq. 22 at time `t` (s: for what the law assumes of the environment,
+    /// e.g. a current) at the measured state `(x, v)` tracking
+    /// `(x_d, v_d, a_d)`: `tau` written (clipped if the law is configured
+    /// to), the clipped channels returned. Refuses inputs of the wrong length
+    /// or not finite.
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
+        t: f64,
         x: &[f64],
         v: &[f64],
         x_d: &[f64],
@@ -58,7 +68,7 @@ pub trait TorqueLaw<M: TaskModel>: Clone + Debug {
         tau: &mut [f64],
     ) -> Result<Self::Saturation>;
     /// The command of the last step before saturation
-    /// ([`TorqueLaw::n_outputs`] long).
+    /// ([`TorqueLaw::n_demand`] long).
     fn demand(&self) -> &[f64];
     /// The commanded acceleration of the last step,
     /// `a_d + K_v (v_d - v) + K_p e` ([`TorqueLaw::n_velocity`] long).

@@ -7,22 +7,25 @@
 //! | 1 | layout tag `20261215.01` |
 //! | 1 | primed flag (0 or 1) |
 //! | `n_coords` | the integrated reference `x_d(t_k+1)` |
-//! | `2 n_coords + 4 n_dof + 2 n_tau + n_v` | the last tick's frame: `x_d(t_k)`, `zeta_d(t_k)`, `zeta_d(t_k-1)`, the step's end `x_d`, `zeta_d`, `zeta_d'(t_k)`, `tau`, `tau` before saturation, the commanded acceleration |
+//! | `2 n_coords + 4 n_dof + n_tau + n_f + n_v` | the last tick's frame: `x_d(t_k)`, `zeta_d(t_k)`, `zeta_d(t_k-1)`, the step's end `x_d`, `zeta_d`, `zeta_d'(t_k)`, `tau`, `tau` before saturation, the commanded acceleration |
 //! | 2 | the step's `h`, the saturation mask |
 //! | `1 + R` | the step's time and command |
 //! | `8 + E + m + u` (`+ 2`) | the diagnostics: `rho`, `sigma_min`, `k`, `gamma`, `rho_dot`, the end effector's `E`, `e_p`'s `m`, `e_s`'s `u`, conflict flag and value, damping (and, for a model with limits, the task scale and the saturated count) |
 //! | `2 + (1 + L) + (4 + max(u, L))` | the resolver's memory: previous `rho` and pose (flag + value each), the latch (flag, `gamma`, `rho_dot`, station kind, station error `u` or target `L` in one slot) |
 //!
 //! with `m` task rows, `u` vehicle velocity coordinates, `n_v` the law's
-//! generalised velocity, `n_tau` its outputs, `E` = [`CommandRecord::END_EFFECTOR_LEN`],
+//! generalised velocity, `n_tau` its outputs, `n_f` its demand, `E` = [`CommandRecord::END_EFFECTOR_LEN`],
 //! `R` = [`CommandRecord::REFERENCE_LEN`], `L` = [`StationMemory::LEN`]. For the planar model
-//! (`n_coords = n_dof = n_v = n_tau = n`, `m = 2`, `u = 3`, `E = 3`, `R = 6`,
+//! (`n_coords = n_dof = n_v = n_tau = n_f = n`, `m = 2`, `u = 3`, `E = 3`, `R = 6`,
 //! `L = 3`, no limits) that is `10 n + 40` entries. Every flag is checked to
 //! be 0 or 1, every value finite and every unused entry +0.0 before anything
 //! is applied; nothing allocates.
 
 use super::kinematic_memory::StationMemory;
-use super::memory::{invalid_memory, Reader, Writer};
+use super::memory::{
+    invalid_memory, put_conflict_damping, put_figures, read_conflict_damping, read_figures, Reader,
+    Writer,
+};
 use super::torque_law::ChannelFlags;
 use super::StepInfo;
 use crate::error::Result;
@@ -55,6 +58,7 @@ pub(super) struct Dims {
     pub(super) n_dof: usize,
     pub(super) n_velocity: usize,
     pub(super) n_outputs: usize,
+    pub(super) n_demand: usize,
     pub(super) task_rows: usize,
     pub(super) n_vehicle: usize,
     /// Whether the diagnostics carry the limit stage's figures.
@@ -64,8 +68,8 @@ pub(super) struct Dims {
 impl Dims {
     /// Lengths of the frame's nine vectors, in the layout's order.
     pub(super) fn frame(&self) -> [usize; 9] {
-        let (nc, n, nv, no) = (self.n_coords, self.n_dof, self.n_velocity, self.n_outputs);
-        [nc, n, n, nc, n, n, no, no, nv]
+        let (nc, n, nv) = (self.n_coords, self.n_dof, self.n_velocity);
+        [nc, n, n, nc, n, n, self.n_outputs, self.n_demand, nv]
     }
 
     fn diagnostics<M: CommandRecord>(&self) -> usize {
@@ -129,19 +133,11 @@ pub(super) fn save<M: CommandRecord, F: ChannelFlags>(
 }
 
 fn write_diagnostics<M: CommandRecord>(w: &mut Writer, dims: &Dims, d: &Diagnostics) {
-    w.put(d.rho);
-    w.put(d.sigma_min);
-    w.put(d.k);
-    w.put(d.gamma);
-    w.put(d.rho_dot);
+    put_figures(w, d);
     w.slice(&d.end_effector[..M::END_EFFECTOR_LEN]);
     w.slice(&d.ep[..dims.task_rows]);
     w.slice(&d.es[..dims.n_vehicle]);
-    // `conflict` is NaN for the schemes that have none.
-    let has_conflict = !d.conflict.is_nan();
-    w.put(f64::from(u8::from(has_conflict)));
-    w.put(if has_conflict { d.conflict } else { 0.0 });
-    w.put(d.damping);
+    put_conflict_damping(w, d);
     if dims.limits {
         w.put(d.task_scale);
         w.put(f64::from(d.saturated));
@@ -262,26 +258,13 @@ where
 }
 
 fn read_diagnostics<M: CommandRecord>(r: &mut Reader, dims: &Dims) -> Result<Diagnostics> {
-    let mut d = Diagnostics {
-        rho: r.finite("diagnostics.rho")?,
-        sigma_min: r.finite("diagnostics.sigma_min")?,
-        k: r.finite("diagnostics.k")?,
-        gamma: r.finite("diagnostics.gamma")?,
-        rho_dot: r.finite("diagnostics.rho_dot")?,
-        ..Diagnostics::default()
-    };
+    let mut d = read_figures(r)?;
     let (e, m, u) = (M::END_EFFECTOR_LEN, dims.task_rows, dims.n_vehicle);
     debug_assert!(e <= END_EFFECTOR_LEN && m <= MAX_TASK_ROWS && u <= MAX_VEHICLE_DOF);
     d.end_effector[..e].copy_from_slice(r.finite_slice(e, "diagnostics.end_effector")?);
     d.ep[..m].copy_from_slice(r.finite_slice(m, "diagnostics.ep")?);
     d.es[..u].copy_from_slice(r.finite_slice(u, "diagnostics.es")?);
-    d.conflict = if r.flag("diagnostics.conflict flag")? {
-        r.finite("diagnostics.conflict")?
-    } else {
-        r.unused(1, "diagnostics.conflict")?;
-        f64::NAN
-    };
-    d.damping = r.finite("diagnostics.damping")?;
+    read_conflict_damping(r, &mut d)?;
     if dims.limits {
         d.task_scale = r.finite("diagnostics.task_scale")?;
         let s = r.finite("diagnostics.saturated")?;

@@ -68,30 +68,18 @@
 //! `H` = 1 ms and 10 ms; the largest end-effector error is 2.6e-5 m and
 //! 2.8e-4 m with the delay, 1.9e-5 m and 2.0e-4 m without.
 
-use crate::control_loop::Interp;
 pub use crate::control_loop::ReferenceSource;
 use crate::control_loop::{Integrator, StepInfo};
 use crate::error::{check_finite, Error, Result};
 use crate::planar::control::{ComputedTorque, ComputedTorqueConfig};
 use crate::planar::control_loop::{ControlLoop, ControlLoopConfig, Interpolation, StepTimes};
-use crate::planar::dynamics::{
-    Disturbances, DynamicsParams, Plant, SaturationReport, UrvmDynamics,
-};
+use crate::planar::dynamics::{Disturbances, DynamicsParams, Plant, SaturationReport};
 use crate::planar::model::VEHICLE_DOF;
+pub use crate::planar::plant_loop::ControlTiming;
+use crate::planar::plant_loop::{power_of, PlantLoop, Tracked};
 use crate::planar::simulation::History;
 use crate::planar::{PlanarModel, TaskSample, Trajectory};
 use crate::resolver::Resolver;
-
-/// When Eq. (22) is evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ControlTiming {
-    /// Once per step, held over it (a digital controller).
-    ZeroOrderHold,
-    /// At every RK4 stage of the plant (an ideal continuous controller, the
-    /// paper's assumption; the default).
-    #[default]
-    Continuous,
-}
 
 /// The controller sampled as a co-simulation master runs a controller FMU
 /// and a plant FMU at the communication step `period` (see the module docs).
@@ -314,17 +302,12 @@ struct Actuation {
 /// [`ClosedLoop::step`] does not allocate.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
-    control: ControlLoop,
+    /// The controller and the plant.
+    inner: PlantLoop,
     trajectory: Trajectory,
-    plant: Plant,
     config: ClosedLoopConfig,
     substeps: u64,
     q_init: Vec<f64>,
-    /// Reference interpolated at a stage.
-    qs: Vec<f64>,
-    vs: Vec<f64>,
-    acc: Vec<f64>,
-    tau: Vec<f64>,
     actuation: Actuation,
     info: StepInfo<TaskSample>,
     step_index: u64,
@@ -352,21 +335,20 @@ impl ClosedLoop {
         }
         let substeps = config.substeps()?;
         let n = model.n_dof();
-        let dynamics = UrvmDynamics::new(&model, config.plant.clone())?;
-        let law = ComputedTorque::new(&model, &config.plant, config.controller.clone())?;
-        let plant = Plant::new(dynamics, q0, &vec![0.0; n])?;
-        let control = ControlLoop::new(resolver, law, config.control_loop())?;
+        let inner = PlantLoop::new(
+            resolver,
+            q0,
+            &config.plant,
+            config.controller.clone(),
+            config.control_loop(),
+            config.timing,
+        )?;
         let z = vec![0.0; n];
         Ok(ClosedLoop {
-            control,
+            inner,
             trajectory,
-            plant,
             substeps,
             q_init: q0.to_vec(),
-            qs: z.clone(),
-            vs: z.clone(),
-            acc: z.clone(),
-            tau: z.clone(),
             actuation: Actuation {
                 pending: z,
                 pending_saturation: SaturationReport::NONE,
@@ -384,14 +366,15 @@ impl ClosedLoop {
     /// Back to the start: plant at rest in `q0`, controller memory cleared.
     pub fn reset(&mut self) -> Result<()> {
         let n = self.q_init.len();
-        self.control.reset();
+        let inner = &mut self.inner;
+        inner.control.reset();
         // A new plant, so that its clock restarts at 0 too.
-        self.plant = Plant::new(self.plant.dynamics().clone(), &self.q_init, &vec![0.0; n])?;
+        inner.plant = Plant::new(inner.plant.dynamics().clone(), &self.q_init, &vec![0.0; n])?;
         self.step_index = 0;
         self.sum_thrust2 = 0.0;
         self.sum_torque2 = 0.0;
         self.summary = DynamicSummary::default();
-        self.tau.fill(0.0);
+        self.inner.tau.fill(0.0);
         self.actuation.pending.fill(0.0);
         self.actuation.pending_saturation = SaturationReport::NONE;
         self.actuation.saturation = SaturationReport::NONE;
@@ -405,17 +388,17 @@ impl ClosedLoop {
 
     /// The plant (actual state `q`, `q'`).
     pub fn plant(&self) -> &Plant {
-        &self.plant
+        &self.inner.plant
     }
 
     /// The controller (resolver, computed torque and their memory).
     pub fn control_loop(&self) -> &ControlLoop {
-        &self.control
+        &self.inner.control
     }
 
     /// The computed-torque law.
     pub fn controller(&self) -> &ComputedTorque {
-        self.control.controller()
+        self.inner.control.controller()
     }
 
     /// The trajectory the end-effector follows.
@@ -430,22 +413,22 @@ impl ClosedLoop {
 
     /// The actuator command applied over the last step `[F_x, F_y, N, tau_1..]`.
     pub fn tau(&self) -> &[f64] {
-        &self.tau
+        &self.inner.tau
     }
 
     /// Desired state at the start of the last step (of the last tick, with
     /// [`Sampling`]): `(q_d, q'_d, q''_d)`.
     pub fn desired(&self) -> (&[f64], &[f64], &[f64]) {
         (
-            self.control.q_d(),
-            self.control.qd_d(),
-            self.control.qdd_d(),
+            self.inner.control.q_d(),
+            self.inner.control.qd_d(),
+            self.inner.control.qdd_d(),
         )
     }
 
     /// Desired state `(q_d, q'_d)` at the start of the last step taken.
     pub fn desired_at_start(&self) -> (&[f64], &[f64]) {
-        (self.control.q_d(), self.control.qd_d())
+        (self.inner.control.q_d(), self.inner.control.qd_d())
     }
 
     /// Figures of merit so far.
@@ -474,19 +457,18 @@ impl ClosedLoop {
             None => {
                 let times = StepTimes::uniform(self.step_index, dt);
                 let traj = &self.trajectory;
-                self.info = self
-                    .control
-                    .advance(self.plant.q(), times, |t| traj.sample(t))?;
+                self.info = self.inner.advance(times, |t| traj.sample(t))?;
                 None
             }
             Some(s) => Some(self.sampled_tick(s)?),
         };
         // Figures at the step's start, on the plant's state before the move.
-        let q = self.plant.q();
-        let fk = self.control.resolver().model().forward_kinematics(q);
+        let q = self.inner.plant.q();
+        let fk = self.inner.control.resolver().model().forward_kinematics(q);
         let r = self.info.reference.position;
         let ee_error = ((r[0] - fk[0]).powi(2) + (r[1] - fk[1]).powi(2)).sqrt();
         let joint_error = self
+            .inner
             .control
             .q_d()
             .iter()
@@ -498,31 +480,10 @@ impl ClosedLoop {
             peak_acceleration: acc_peak,
             power,
         } = match tick {
-            None => {
-                let ClosedLoop {
-                    plant,
-                    control,
-                    qs,
-                    vs,
-                    acc,
-                    tau,
-                    config,
-                    ..
-                } = self;
-                let (interp, law) = control.stage_parts();
-                track(
-                    plant,
-                    law,
-                    &interp,
-                    config.timing,
-                    &dist,
-                    tau,
-                    (qs, vs, acc),
-                )?
-            }
+            None => self.inner.track(&dist)?,
             Some(peak_acceleration) => {
-                let power = power_of(&self.tau, self.plant.qd());
-                self.plant.rk4_step(dt, &self.tau, &dist)?;
+                let power = power_of(&self.inner.tau, self.inner.plant.qd());
+                self.inner.plant.rk4_step(dt, &self.inner.tau, &dist)?;
                 Tracked {
                     saturation: self.actuation.saturation,
                     peak_acceleration,
@@ -530,16 +491,17 @@ impl ClosedLoop {
                 }
             }
         };
-        check_finite("plant state", self.plant.q())?;
+        check_finite("plant state", self.inner.plant.q())?;
         // Book-keeping.
         let s = &mut self.summary;
         s.max_ee_error = s.max_ee_error.max(ee_error);
         s.max_joint_error = s.max_joint_error.max(joint_error);
-        let thrust = (self.tau[0] * self.tau[0] + self.tau[1] * self.tau[1]).sqrt();
+        let thrust =
+            (self.inner.tau[0] * self.inner.tau[0] + self.inner.tau[1] * self.inner.tau[1]).sqrt();
         s.peak_thrust = s.peak_thrust.max(thrust);
-        s.peak_yaw_moment = s.peak_yaw_moment.max(self.tau[2].abs());
+        s.peak_yaw_moment = s.peak_yaw_moment.max(self.inner.tau[2].abs());
         self.sum_thrust2 += thrust * thrust;
-        for t in &self.tau[VEHICLE_DOF..] {
+        for t in &self.inner.tau[VEHICLE_DOF..] {
             s.peak_joint_torque = s.peak_joint_torque.max(t.abs());
             self.sum_torque2 += t * t;
         }
@@ -569,22 +531,27 @@ impl ClosedLoop {
         let reference = self.trajectory.sample(t);
         let mut peak = 0.0;
         if self.step_index.is_multiple_of(self.substeps) {
-            let tick =
-                self.control
-                    .tick(self.plant.q(), self.plant.qd(), &reference, s.period, false)?;
+            let tick = self.inner.control.tick(
+                self.inner.plant.q(),
+                self.inner.plant.qd(),
+                &reference,
+                s.period,
+                false,
+            )?;
             peak = self
+                .inner
                 .control
                 .qdd_d()
                 .iter()
                 .fold(0.0f64, |m, a| m.max(a.abs()));
             let a = &mut self.actuation;
             if s.one_sample_delay {
-                self.tau.copy_from_slice(&a.pending);
+                self.inner.tau.copy_from_slice(&a.pending);
                 a.saturation = a.pending_saturation;
-                a.pending.copy_from_slice(self.control.tau());
+                a.pending.copy_from_slice(self.inner.control.tau());
                 a.pending_saturation = tick.saturation;
             } else {
-                self.tau.copy_from_slice(self.control.tau());
+                self.inner.tau.copy_from_slice(self.inner.control.tau());
                 a.saturation = tick.saturation;
             }
             self.info.diagnostics = tick.diagnostics;
@@ -640,13 +607,13 @@ impl ClosedLoop {
         let (mut qa, mut va) = (vec![0.0; n], vec![0.0; n]);
         let mut extra = Vec::with_capacity(3 * n + 6);
         for _ in 0..steps {
-            qa.copy_from_slice(self.plant.q());
-            va.copy_from_slice(self.plant.qd());
+            qa.copy_from_slice(self.inner.plant.q());
+            va.copy_from_slice(self.inner.plant.qd());
             let st = self.step()?;
             extra.clear();
             extra.extend_from_slice(&qa);
             extra.extend_from_slice(&va);
-            extra.extend_from_slice(&self.tau);
+            extra.extend_from_slice(&self.inner.tau);
             extra.extend_from_slice(&[
                 st.end_effector[0],
                 st.end_effector[1],
@@ -660,71 +627,4 @@ impl ClosedLoop {
         }
         Ok(h)
     }
-}
-
-fn power_of(tau: &[f64], qd: &[f64]) -> f64 {
-    tau.iter().zip(qd).map(|(t, v)| t * v).sum::<f64>().abs()
-}
-
-/// What [`track`] reports of a step.
-pub(crate) struct Tracked {
-    /// Union of the saturation reports of the step's start and its stages.
-    pub(crate) saturation: SaturationReport,
-    /// Largest `|q''_d|` of the reference at the step's start.
-    pub(crate) peak_acceleration: f64,
-    /// Mechanical power `|tau . q'|` at the step's start (W).
-    pub(crate) power: f64,
-}
-
-/// Advance `plant` by one step of `interp.h` under computed torque (Eq. 22)
-/// tracking the reference `interp`, with `timing`: the command at the step's
-/// start is computed into `tau` (it stays there: the command of the step);
-/// with [`ControlTiming::Continuous`] Eq. (22) is then evaluated on the RK4
-/// stage states (stage 1 is the step's start, whose command is `tau`), with
-/// [`ControlTiming::ZeroOrderHold`] `tau` is held. `scratch` holds the
-/// reference buffers `(q_d, q'_d, q''_d)`. Shared by [`ClosedLoop::step`] and
-/// the FMU's dynamic loop, so that both integrate the same arithmetic.
-pub(crate) fn track(
-    plant: &mut Plant,
-    controller: &mut ComputedTorque,
-    interp: &Interp,
-    timing: ControlTiming,
-    dist: &Disturbances,
-    tau: &mut [f64],
-    scratch: (&mut [f64], &mut [f64], &mut [f64]),
-) -> Result<Tracked> {
-    let (qs, vs, acc) = scratch;
-    interp.at(0.0, qs, vs, acc);
-    let peak_acceleration = acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-    let mut sat = controller.step(plant.q(), plant.qd(), qs, vs, acc, tau)?;
-    let power = power_of(tau, plant.qd());
-    let tau: &[f64] = tau;
-    match timing {
-        ControlTiming::ZeroOrderHold => plant.rk4_step(interp.h, tau, dist)?,
-        ControlTiming::Continuous => {
-            let t0 = plant.time();
-            let mut first_stage = true;
-            // The body poses depend on the geometry alone: shared when the
-            // estimate has the plant's (as it does when built for this plant).
-            let shared = controller.estimate().model() == plant.dynamics().model();
-            plant.rk4_step_posed(interp.h, dist, |t, q, qd, pose, out| {
-                if first_stage {
-                    // The step's start: the state and reference of `tau`
-                    // (bit for bit what a new evaluation would give).
-                    first_stage = false;
-                    out.copy_from_slice(tau);
-                    return Ok(());
-                }
-                interp.at(t - t0, qs, vs, acc);
-                let pose = shared.then_some(pose);
-                sat = sat.union(controller.step_with(pose, q, qd, qs, vs, acc, out)?);
-                Ok(())
-            })?;
-        }
-    }
-    Ok(Tracked {
-        saturation: sat,
-        peak_acceleration,
-        power,
-    })
 }

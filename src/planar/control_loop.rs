@@ -97,8 +97,10 @@ impl TorqueLaw<PlanarModel> for ComputedTorque {
     fn n_outputs(&self) -> usize {
         self.kc().len()
     }
+    /// Eq. 22; the planar law's environment estimate does not depend on `t`.
     fn step(
         &mut self,
+        _t: f64,
         q: &[f64],
         qd: &[f64],
         q_d: &[f64],

@@ -15,7 +15,8 @@
 //! * [`simulation`]: the kinematic simulation (resolver + integrator, Sec. 4).
 //! * [`dynamics`]: `M qdd + C qd + D qd + G = tau` with added mass and drag (Eq. 21).
 //! * [`control`]: computed torque (Eq. 22); [`control_loop`]: the deployable
-//!   torque-level controller; [`closed_loop`]: the simulated loop of Fig. 3.
+//!   torque-level controller; [`plant_loop`]: that controller and the plant,
+//!   one step at a time; [`closed_loop`]: the simulated loop of Fig. 3.
 //! * [`case_study`]: the paper's Sec. 4 set-up, run kinematically or through the dynamics.
 
 pub mod case_study;
@@ -27,6 +28,7 @@ pub mod kinematics;
 pub mod mobility;
 pub mod model;
 mod params;
+pub mod plant_loop;
 pub mod simulation;
 mod task_model;
 pub mod trajectory;
@@ -35,6 +37,7 @@ pub use self::case_study::CaseStudy;
 pub use self::closed_loop::{ClosedLoop, ClosedLoopConfig};
 pub use self::control_loop::{ControlLoop, ControlLoopConfig};
 pub use self::model::{PlanarModel, MAX_LINKS, VEHICLE_DOF};
+pub use self::plant_loop::PlantLoop;
 pub use self::simulation::{History, KinematicSimulation, Summary};
 pub use self::trajectory::{TaskSample, Trajectory};
 

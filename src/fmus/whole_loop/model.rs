@@ -6,12 +6,17 @@
 //! The loop of Fig. 3. The kinematic loop (left): the redundancy resolution
 //! ([`Resolver`]) integrated by [`KinematicSimulation`] (RK4) at the internal step
 //! `dt` gives the joint-space reference `(q_d, q'_d)`. With `dynamics = true`
-//! (right) the computed-torque controller ([`ComputedTorque`], Eq. 22) drives
-//! the URVM plant ([`crate::planar::dynamics::Plant`], Eq. 21) along it, as
+//! (right) the library's [`PlantLoop`] runs: the vehicle's controller
+//! ([`crate::planar::ControlLoop`]: the resolver's reference and computed
+//! torque, Eq. 22) drives the URVM plant (Eq. 21) along it, as
 //! [`crate::planar::closed_loop::ClosedLoop`] does with an integrated reference: over
 //! each step the reference is the cubic Hermite between `(q_d, q'_d)` at its
 //! ends, whose second derivative is `q''_d`, and Eq. 22 is evaluated at every
 //! RK4 stage of the plant (or once per step with `control.zero_order_hold`).
+//! The saved state holds the controller's memory in the library's layout
+//! ([`crate::control_loop::torque_memory`]) or, without dynamics, the
+//! resolver's memory in its section's layout
+//! ([`crate::control_loop::kinematic_memory::save_resolver_memory`]).
 //! The water current and the external wrench inputs act on the plant. With
 //! `dynamics = false` the state is `q_d` itself.
 //!
@@ -44,19 +49,23 @@
 //! records; zero before the first step. The end-effector error is
 //! `|e|` computed without overflow.
 
-use crate::control_loop::Integrator;
-use crate::control_loop::ReferenceSource;
-use crate::error::{check_finite, Error, Result};
+use crate::control_loop::kinematic_memory::{
+    parse_resolver_memory, resolver_memory_len, save_resolver_memory,
+};
+use crate::control_loop::{
+    ControlLoopConfig, Integrator, Interpolation, ReferenceSource, StepTimes,
+};
+use crate::error::{Error, Result};
 use crate::fmi::model::{put_f64, put_f64s, Model, StateReader};
 use crate::fmi::variables::Values;
-use crate::planar::closed_loop::{track, ControlTiming};
-use crate::planar::control::{ComputedTorque, ComputedTorqueConfig, Gains};
-use crate::planar::control_loop::{ControlLoop, ControlLoopConfig, Interpolation, StepTimes};
-use crate::planar::dynamics::{Disturbances, DynamicsParams, ModelScale, UrvmDynamics};
+use crate::planar::closed_loop::ControlTiming;
+use crate::planar::control::{ComputedTorqueConfig, Gains};
+use crate::planar::dynamics::{Disturbances, DynamicsParams, ModelScale};
+use crate::planar::plant_loop::{task_error_norm, PlantLoop};
 use crate::planar::simulation::KinematicSimulation;
 use crate::planar::PlanarModel;
 use crate::planar::{TaskSample, Trajectory};
-use crate::resolver::{Resolver, ResolverMemory, ResolverParams, StationLatch, StepLatch};
+use crate::resolver::{Resolver, ResolverParams};
 
 use super::super::scheme_of;
 use super::Layout;
@@ -225,15 +234,17 @@ impl Command {
 enum Plant {
     /// Fig. 3, left only: `q = q_d`, integrated from the resolver's `q'`.
     Kinematic(Box<KinematicSimulation>),
-    /// Fig. 3: the kinematic loop, the controller and the plant.
-    Dynamic(Box<DynamicLoop>),
+    /// Fig. 3: the vehicle's controller (an integrated, Hermite-interpolated
+    /// reference, whose rate at a step's end is previewed with the internal
+    /// step `dt`, so that a step may have any length) and the plant.
+    Dynamic(Box<PlantLoop>),
 }
 
 impl Plant {
     fn resolver_mut(&mut self) -> &mut Resolver<PlanarModel> {
         match self {
             Plant::Kinematic(lp) => lp.resolver_mut(),
-            Plant::Dynamic(d) => d.control.resolver_mut(),
+            Plant::Dynamic(d) => d.control_loop_mut().resolver_mut(),
         }
     }
 
@@ -241,87 +252,30 @@ impl Plant {
     fn reference_state(&self) -> &[f64] {
         match self {
             Plant::Kinematic(lp) => lp.state(),
-            Plant::Dynamic(d) if d.control.has_reference() => d.control.integrated_reference(),
-            Plant::Dynamic(d) => d.plant.q(),
+            Plant::Dynamic(d) => d.reference_now(),
         }
     }
 }
 
-/// The loop of Fig. 3 with the dynamics: the vehicle's controller
-/// ([`ControlLoop`] with an integrated, Hermite-interpolated reference: the
-/// loop arithmetic of [`crate::planar::closed_loop::ClosedLoop`]) tracked on the
-/// plant by the shared [`track`] (Eq. 22 at the RK4 stages, or held). The
-/// reference's rate at a step's end is previewed with the internal step `dt`,
-/// so that a step may have any length.
-#[derive(Debug, Clone)]
-struct DynamicLoop {
-    control: ControlLoop,
-    plant: crate::planar::dynamics::Plant,
-    timing: ControlTiming,
-    qs: Vec<f64>,
-    vs: Vec<f64>,
-    acc: Vec<f64>,
-    tau: Vec<f64>,
-}
-
-impl DynamicLoop {
-    fn new(resolver: Resolver<PlanarModel>, cfg: &Config, d: &DynamicConfig) -> Result<Self> {
-        let n = cfg.model.n_dof();
-        let dynamics = UrvmDynamics::new(&cfg.model, d.plant.clone())?;
-        let law = ComputedTorque::new(&cfg.model, &d.plant, d.controller.clone())?;
-        let plant = crate::planar::dynamics::Plant::new(dynamics, &cfg.q0, &vec![0.0; n])?;
-        let control = ControlLoop::new(
-            resolver,
-            law,
-            ControlLoopConfig {
-                reference: ReferenceSource::Integrated,
-                interpolation: Interpolation::Hermite,
-                integrator: Integrator::Rk4,
-            },
-        )?;
-        let z = vec![0.0; n];
-        Ok(DynamicLoop {
-            control,
-            plant,
-            timing: d.timing,
-            qs: z.clone(),
-            vs: z.clone(),
-            acc: z.clone(),
-            tau: z,
-        })
-    }
-
-    /// One step of `h` from `t` (the next step starts at `t_next`, `t + h` up to
-    /// rounding): reference, control (Eq. 22), plant (Eq. 21).
-    fn step<F: FnMut(f64) -> TaskSample>(
-        &mut self,
-        t: f64,
-        t_next: f64,
-        h: f64,
-        dt: f64,
-        reference: F,
-        dist: &Disturbances,
-    ) -> Result<()> {
-        let times = StepTimes {
-            t,
-            h,
-            t_next,
-            h_next: dt,
-        };
-        self.control.advance(self.plant.q(), times, reference)?;
-        let DynamicLoop {
-            plant,
-            control,
-            timing,
-            qs,
-            vs,
-            acc,
-            tau,
-        } = self;
-        let (interp, law) = control.stage_parts();
-        track(plant, law, &interp, *timing, dist, tau, (qs, vs, acc))?;
-        check_finite("plant state", self.plant.q())
-    }
+/// The dynamic loop of the FMU's settings.
+fn plant_loop(
+    resolver: Resolver<PlanarModel>,
+    cfg: &Config,
+    d: &DynamicConfig,
+) -> Result<PlantLoop> {
+    let control = ControlLoopConfig {
+        reference: ReferenceSource::Integrated,
+        interpolation: Interpolation::Hermite,
+        integrator: Integrator::Rk4,
+    };
+    PlantLoop::new(
+        resolver,
+        &cfg.q0,
+        &d.plant,
+        d.controller.clone(),
+        control,
+        d.timing,
+    )
 }
 
 /// The running model of one `urvm.fmu` instance.
@@ -337,7 +291,7 @@ pub struct LoopModel {
     /// Scratch for [`Model::retune`], so that a retune does not allocate.
     retuned: ResolverParams<[f64; 3]>,
     /// Scratch for the outputs, so that writing them does not allocate.
-    out: [Vec<f64>; 4],
+    out: [Vec<f64>; 5],
 }
 
 impl LoopModel {
@@ -346,7 +300,7 @@ impl LoopModel {
         let cfg = Config::from_values(&layout, v)?;
         let resolver = Resolver::new(cfg.model.clone(), cfg.params.clone())?;
         let plant = match &cfg.dynamics {
-            Some(d) => Plant::Dynamic(Box::new(DynamicLoop::new(resolver, &cfg, d)?)),
+            Some(d) => Plant::Dynamic(Box::new(plant_loop(resolver, &cfg, d)?)),
             None => Plant::Kinematic(Box::new(KinematicSimulation::new(
                 resolver,
                 cfg.trajectory.clone(),
@@ -364,7 +318,7 @@ impl LoopModel {
             k: 0,
             cmd: Command::read(&layout, v, 0.0),
             dist: disturbances(&layout, v),
-            out: [z.clone(), z.clone(), z.clone(), z],
+            out: [z.clone(), z.clone(), z.clone(), z.clone(), z],
             layout,
         })
     }
@@ -394,7 +348,15 @@ impl LoopModel {
         };
         match &mut self.plant {
             Plant::Kinematic(lp) => lp.step_from(t, h, reference).map(|_| ()),
-            Plant::Dynamic(d) => d.step(t, t_next, h, self.cfg.dt, reference, &self.dist),
+            Plant::Dynamic(d) => {
+                let times = StepTimes {
+                    t,
+                    h,
+                    t_next,
+                    h_next: self.cfg.dt,
+                };
+                d.step(times, reference, &self.dist).map(|_| ())
+            }
         }
     }
 
@@ -402,7 +364,7 @@ impl LoopModel {
     pub fn state(&self) -> &[f64] {
         match &self.plant {
             Plant::Kinematic(lp) => lp.state(),
-            Plant::Dynamic(d) => d.plant.q(),
+            Plant::Dynamic(d) => d.plant().q(),
         }
     }
 }
@@ -468,27 +430,26 @@ impl Model for LoopModel {
         let l = self.layout;
         let t = self.time();
         let r = self.reference(t);
-        let [q_ref, qdot_ref, qd, tau] = &mut self.out;
+        let [q_ref, qdot_ref, qd, tau, error] = &mut self.out;
         q_ref.copy_from_slice(self.plant.reference_state());
         let dt = self.cfg.dt;
         let d = self.plant.resolver_mut().preview(q_ref, &r, dt, qdot_ref)?;
-        qd.copy_from_slice(qdot_ref);
-        tau.fill(0.0);
-        let (ee, ep) = match &self.plant {
-            Plant::Kinematic(_) => (
-                [d.end_effector[0], d.end_effector[1], d.end_effector[2]],
-                [d.ep[0], d.ep[1]],
-            ),
-            Plant::Dynamic(dl) => {
-                qd.copy_from_slice(dl.plant.qd());
-                tau.copy_from_slice(&dl.tau);
-                let fk = self.cfg.model.forward_kinematics(dl.plant.q());
-                (fk, [r.position[0] - fk[0], r.position[1] - fk[1]])
+        let (q, ee, ee_error) = match &self.plant {
+            Plant::Kinematic(lp) => {
+                qd.copy_from_slice(qdot_ref);
+                tau.fill(0.0);
+                // The state is the reference itself.
+                error.fill(0.0);
+                let ee = [d.end_effector[0], d.end_effector[1], d.end_effector[2]];
+                (lp.state(), ee, task_error_norm(&[d.ep[0], d.ep[1]]))
             }
-        };
-        let q = match &self.plant {
-            Plant::Kinematic(lp) => lp.state(),
-            Plant::Dynamic(dl) => dl.plant.q(),
+            Plant::Dynamic(dl) => {
+                qd.copy_from_slice(dl.plant().qd());
+                tau.copy_from_slice(dl.tau());
+                dl.tracking_error(error);
+                let (ee, ee_error) = dl.end_effector_error(&r);
+                (dl.plant().q(), ee, ee_error)
+            }
         };
         for i in 0..l.n_dof {
             let o = i as u32;
@@ -497,14 +458,14 @@ impl Model for LoopModel {
             v.set(l.q_ref + o, q_ref[i]);
             v.set(l.qdot_ref + o, qdot_ref[i]);
             v.set(l.tau + o, tau[i]);
-            v.set(l.error + o, q_ref[i] - q[i]);
+            v.set(l.error + o, error[i]);
         }
         for (i, &x) in ee.iter().enumerate() {
             v.set(l.ee + i as u32, x);
         }
         v.set(l.ee_ref, r.position[0]);
         v.set(l.ee_ref + 1, r.position[1]);
-        v.set(l.ee_error, crate::linalg::norm2(ep[0], ep[1]));
+        v.set(l.ee_error, ee_error);
         v.set(l.rho, d.rho);
         v.set(l.k, d.k);
         v.set(l.gamma, d.gamma);
@@ -531,18 +492,20 @@ impl Model for LoopModel {
             Plant::Kinematic(lp) => {
                 put_f64s(b, lp.state());
                 put_f64s(b, lp.qdot());
-                put_resolver_memory(b, &lp.resolver().memory());
+                let mut m = [0.0; resolver_memory_len::<[f64; 3]>()];
+                save_resolver_memory(&lp.resolver().memory(), &mut m)
+                    .expect("a buffer of resolver_memory_len");
+                put_f64s(b, &m);
             }
             Plant::Dynamic(d) => {
-                let mut m = vec![0.0; d.control.memory_len()];
-                d.control
-                    .save_memory(&mut m)
-                    .expect("a buffer of memory_len");
+                let control = d.control_loop();
+                let mut m = vec![0.0; control.memory_len()];
+                control.save_memory(&mut m).expect("a buffer of memory_len");
                 put_f64s(b, &m);
-                put_f64s(b, d.plant.q());
-                put_f64s(b, d.plant.qd());
-                put_f64(b, d.plant.time());
-                put_f64s(b, &d.tau);
+                put_f64s(b, d.plant().q());
+                put_f64s(b, d.plant().qd());
+                put_f64(b, d.plant().time());
+                put_f64s(b, d.tau());
             }
         }
     }
@@ -562,13 +525,15 @@ impl Model for LoopModel {
                 let (mut q, mut qdot) = (vec![0.0; n], vec![0.0; n]);
                 many(&mut r, "q_d", &mut q)?;
                 many(&mut r, "q'_d", &mut qdot)?;
-                let memory = read_resolver_memory(&mut r)?;
+                let mut m = [0.0; resolver_memory_len::<[f64; 3]>()];
+                many(&mut r, "resolver memory", &mut m)?;
                 r.finish()?;
+                let memory = parse_resolver_memory(&m).map_err(|e| e.to_string())?;
                 lp.restore_state(&q, &qdot, 0).map_err(|e| e.to_string())?;
                 lp.resolver_mut().set_memory(memory);
             }
             Plant::Dynamic(d) => {
-                let mut m = vec![0.0; d.control.memory_len()];
+                let mut m = vec![0.0; d.control_loop().memory_len()];
                 many(&mut r, "controller memory", &mut m)?;
                 let (mut q, mut qd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
                 many(&mut r, "plant q", &mut q)?;
@@ -576,10 +541,8 @@ impl Model for LoopModel {
                 let time = time(&mut r, "plant time")?;
                 many(&mut r, "tau", &mut tau)?;
                 r.finish()?;
-                d.control.restore_memory(&m).map_err(|e| e.to_string())?;
-                d.plant.set_state(&q, &qd).map_err(|e| e.to_string())?;
-                d.plant.set_time(time).map_err(|e| e.to_string())?;
-                d.tau.copy_from_slice(&tau);
+                d.restore(&m, &q, &qd, time, &tau)
+                    .map_err(|e| e.to_string())?;
             }
         }
         self.anchor = anchor;
@@ -645,63 +608,6 @@ fn many(r: &mut StateReader, what: &str, out: &mut [f64]) -> std::result::Result
         *x = r.finite(what)?;
     }
     Ok(())
-}
-
-/// The resolver's memory: for `prev_rho` and `prev_pose` a presence byte and
-/// the values (1 and 3 f64); for the latch a tag (0 none, 1 station error,
-/// 2 station target) and `gamma`, `rho_dot`, the station triple.
-fn put_resolver_memory(b: &mut Vec<u8>, mem: &ResolverMemory<[f64; 3]>) {
-    b.push(u8::from(mem.prev_rho.is_some()));
-    put_f64(b, mem.prev_rho.unwrap_or(0.0));
-    b.push(u8::from(mem.prev_pose.is_some()));
-    put_f64s(b, &mem.prev_pose.unwrap_or([0.0; 3]));
-    let (tag, l) = match mem.latch {
-        None => (0u8, [0.0; 5]),
-        Some(l) => {
-            let (t, st) = match l.station {
-                StationLatch::Error(e) => (1, [e[0], e[1], e[2]]),
-                StationLatch::Target(x) => (2, x),
-            };
-            (t, [l.gamma, l.rho_dot, st[0], st[1], st[2]])
-        }
-    };
-    b.push(tag);
-    put_f64s(b, &l);
-}
-
-fn read_resolver_memory(
-    r: &mut StateReader,
-) -> std::result::Result<ResolverMemory<[f64; 3]>, String> {
-    let flag = |r: &mut StateReader, what: &str| match r.u8()? {
-        0 => Ok(false),
-        1 => Ok(true),
-        x => Err(format!("{what} flag {x} in the model state is not 0 or 1")),
-    };
-    let has_rho = flag(r, "prev_rho")?;
-    let rho = r.finite("prev_rho")?;
-    let has_pose = flag(r, "prev_pose")?;
-    let mut pose = [0.0; 3];
-    many(r, "prev_pose", &mut pose)?;
-    let tag = r.u8()?;
-    let mut l = [0.0; 5];
-    many(r, "latch", &mut l)?;
-    let station = [l[2], l[3], l[4]];
-    let latch = match tag {
-        0 => None,
-        1 => Some(StationLatch::Error([l[2], l[3], l[4], 0.0, 0.0, 0.0])),
-        2 => Some(StationLatch::Target(station)),
-        t => return Err(format!("invalid resolver latch tag {t} in the model state")),
-    }
-    .map(|station| StepLatch {
-        gamma: l[0],
-        rho_dot: l[1],
-        station,
-    });
-    Ok(ResolverMemory {
-        prev_rho: has_rho.then_some(rho),
-        prev_pose: has_pose.then_some(pose),
-        latch,
-    })
 }
 
 /// The model's part of `documentation/index.html`.
