@@ -7,7 +7,7 @@
 //!
 //! One step ([`PlantLoop::step`]) of `h` from the plant's state: the
 //! controller's reference over the step ([`ControlLoop::advance`]), then the
-//! plant's RK4 step under computed torque ([`track`]): Eq. 22 at every RK4
+//! plant's RK4 step under computed torque ([`PlantLoop::track`]): Eq. 22 at every RK4
 //! stage with the interpolated reference ([`ControlTiming::Continuous`]), or
 //! once at the step's start and held ([`ControlTiming::ZeroOrderHold`]).
 
@@ -147,7 +147,8 @@ impl PlantLoop {
     }
 
     /// The plant's step along the reference of the last
-    /// [`PlantLoop::advance`] under `dist` ([`track`]).
+    /// [`PlantLoop::advance`] under `dist`: Eq. 22 at the step's start into
+    /// [`PlantLoop::tau`], then at the RK4 stages or held, per the timing.
     pub fn track(&mut self, dist: &Disturbances) -> Result<Tracked> {
         let PlantLoop {
             plant,
@@ -208,7 +209,7 @@ pub(crate) fn power_of(tau: &[f64], qd: &[f64]) -> f64 {
     tau.iter().zip(qd).map(|(t, v)| t * v).sum::<f64>().abs()
 }
 
-/// What [`track`] reports of a step.
+/// What [`PlantLoop::track`] reports of a step.
 pub struct Tracked {
     /// Union of the saturation reports of the step's start and its stages.
     pub saturation: SaturationReport,
@@ -225,7 +226,7 @@ pub struct Tracked {
 /// stage states (stage 1 is the step's start, whose command is `tau`), with
 /// [`ControlTiming::ZeroOrderHold`] `tau` is held. `scratch` holds the
 /// reference buffers `(q_d, q'_d, q''_d)`.
-pub(crate) fn track(
+fn track(
     plant: &mut Plant,
     controller: &mut ComputedTorque,
     interp: &Interp,
