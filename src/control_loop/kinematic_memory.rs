@@ -213,13 +213,7 @@ pub(super) fn parse<S: StationMemory>(
     n_dof: usize,
 ) -> Result<Parsed<'_, S>> {
     let mut r = Reader { buf, pos: 0 };
-    if r.get().to_bits() != TAG.to_bits() {
-        return Err(invalid_memory(
-            "the layout tag",
-            "is not a kinematic control loop's (not a saved memory, or another version)",
-        ));
-    }
-    let primed = r.flag("the primed flag")?;
+    let primed = r.header(TAG, "a kinematic control loop")?;
     let state = r.take(n_coords);
     let x = r.take(n_coords);
     let zeta = r.take(n_dof);

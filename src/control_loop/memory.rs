@@ -65,6 +65,19 @@ impl<'a> Reader<'a> {
         }
     }
 
+    /// A memory's first two entries: the layout tag `tag` (refused unless it
+    /// is bit for bit, naming `kind`, the loop whose layout it is) and the
+    /// primed flag, returned.
+    pub(crate) fn header(&mut self, tag: f64, kind: &str) -> Result<bool> {
+        if self.get().to_bits() != tag.to_bits() {
+            return Err(invalid_memory(
+                "the layout tag",
+                &format!("is not {kind}'s (not a saved memory, or another version)"),
+            ));
+        }
+        self.flag("the primed flag")
+    }
+
     /// The next `n` values, each finite.
     pub(crate) fn finite_slice(&mut self, n: usize, what: &'static str) -> Result<&'a [f64]> {
         let s = self.take(n);

@@ -199,13 +199,7 @@ where
     M::Station: StationMemory,
 {
     let mut r = Reader { buf, pos: 0 };
-    if r.get().to_bits() != TAG.to_bits() {
-        return Err(invalid_memory(
-            "the layout tag",
-            "is not a control loop's (not a saved memory, or another version)",
-        ));
-    }
-    let primed = r.flag("the primed flag")?;
+    let primed = r.header(TAG, "a control loop")?;
     let state = r.take(dims.n_coords);
     let lens = dims.frame();
     let frame: [&[f64]; 9] = std::array::from_fn(|i| r.take(lens[i]));
