@@ -126,12 +126,6 @@ fn put_station<S: StationMemory>(w: &mut Writer, s: Option<&S>) {
     w.pos += S::LEN;
 }
 
-/// Entries of a resolver's memory in the layout of the module docs (the last
-/// row of the table), for the controllers that save one beside their own state.
-pub(crate) const fn resolver_memory_len<S: StationMemory>() -> usize {
-    13 + 2 * S::LEN
-}
-
 /// Write the resolver's memory `m` (the last row of the module docs' table).
 pub(crate) fn write_resolver_memory<S: StationMemory>(w: &mut Writer, m: &ResolverMemory<S>) {
     w.option(m.prev_rho.as_ref().map(std::slice::from_ref), 1);
