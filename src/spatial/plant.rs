@@ -32,15 +32,19 @@
 //!   carry buoyancy only ([`Weight::LeftToEngine`]).
 //!
 //! # Integration
-//! RK4 on `(p, e, q, v)` and on the work of the fluid and of the actuators.
-//! At every stage the body velocities and attitudes of the stage state are
-//! computed first ([`update_body_motion`]), the fluid wrenches are evaluated
-//! from them at the stage time, then the accelerations: the articulated-body
-//! algorithm for torque-driven joints ([`aba_at_body_motion`]), the hybrid
-//! dynamics for prescribed joints ([`hybrid_base_acceleration`]; the joints
-//! then follow their prescription exactly, only the vehicle is integrated).
-//! The quaternion is normalised at every stage and at the end of each step.
-//! After [`SpatialPlant::new`] a step does not allocate.
+//! The plant is a [`SystemDynamics`] (the model with its added inertias,
+//! the fluid loads and the thrusters, set up once) stepped by the shared
+//! classical RK4 on `(p, e, q, v)` ([`crate::spatial::dynamics`]'s
+//! integrator) under the plant's inputs, with the work of the fluid and of
+//! the actuators as two augmented states of the same step. At every stage
+//! the drive sets the stage's joint inputs, then the body velocities and
+//! attitudes of the stage state give the fluid wrenches at the stage time,
+//! then the accelerations: the articulated-body algorithm for torque-driven
+//! joints, the hybrid dynamics for prescribed joints
+//! ([`crate::spatial::dynamics::hybrid::hybrid_base_acceleration`]; the
+//! joints then follow their prescription exactly, only the vehicle is
+//! integrated). The quaternion is normalised at every stage and at the end
+//! of each step. After [`SpatialPlant::new`] a step does not allocate.
 //!
 //! # Energy
 //! `T` ([`SpatialPlant::kinetic_energy`], rigid plus added, J) and the
@@ -50,21 +54,16 @@
 //! of torque-driven joints (the power `tau . v`), both integrated by the
 //! same RK4 ([`SpatialPlant::fluid_work`], [`SpatialPlant::actuator_work`]).
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 use crate::error::{check_finite, check_len, Error, Result};
-use crate::spatial::dynamics::body_motion::{aba_at_body_motion, update_body_motion};
-use crate::spatial::dynamics::hybrid::hybrid_base_acceleration;
-use crate::spatial::dynamics::{
-    kinetic_energy, potential_energy, Force, RigidBodyModel, Workspace,
-};
-use crate::spatial::hydrodynamics::coriolis::kirchhoff_force;
-use crate::spatial::hydrodynamics::{
-    BodyState, HydroLoads, HydroParams, HydroWorkspace, OceanCurrent, Weight,
-};
+use crate::spatial::dynamics::integrator::{Rk4, Stage};
+use crate::spatial::dynamics::RigidBodyModel;
+use crate::spatial::hydrodynamics::{HydroLoads, HydroParams, OceanCurrent};
 use crate::spatial::joint_drive::{clamp_symmetric, servo_velocity, JointDrive};
 use crate::spatial::model::{JointLimits, SpatialModel};
 use crate::spatial::pose::VehiclePose;
+use crate::spatial::system_dynamics::SystemDynamics;
 use crate::spatial::thrusters::Thrusters;
 
 mod inputs;
@@ -127,24 +126,84 @@ impl PlantConfig {
     }
 }
 
+/// The arm's drive and the generalised force it holds over a step, and
+/// what it sets at every stage (module docs).
 #[derive(Debug, Clone)]
-struct Slope {
-    p: Vector3<f64>,
-    e: Quaternion<f64>,
-    q: Vec<f64>,
-    v: Vec<f64>,
-    fluid_power: f64,
-    actuator_power: f64,
+struct StageInputs {
+    drive: JointDrive,
+    limits: Vec<JointLimits>,
+    /// Servo velocities of a velocity drive (rad/s, m/s), held over the step.
+    servo: Vec<f64>,
+    /// The PD servo's reference positions at the start of the step.
+    q_ref: Vec<f64>,
+    /// `tau = [tau_b; tau_arm]` (N, N m).
+    tau: Vec<f64>,
+    /// Prescribed joint accelerations `q''` at the stage.
+    qdd: Vec<f64>,
+}
+
+impl StageInputs {
+    /// Slope of the stage `st` of a step that starts at time `t0` from the
+    /// joint positions `q0`: the drive prescribes the joints (replay, ideal
+    /// servo) or sets the PD servo's torques from the stage state, then
+    /// `v'` of `dynamics` with the fluid at the stage time, and the rates of
+    /// the augmented states `[W_fluid, W_act]`: the fluid power and the
+    /// actuator power `tau . v` (the base rows only under prescribed joints,
+    /// whose efforts are not inputs).
+    fn slope(
+        &mut self,
+        dynamics: &mut SystemDynamics,
+        t0: f64,
+        q0: &[f64],
+        st: Stage<'_>,
+    ) -> Result<()> {
+        let ts = t0 + st.h;
+        let elapsed = ts - t0;
+        match &self.drive {
+            JointDrive::Replay(tr) => tr.sample(ts, st.q, &mut st.v[6..], &mut self.qdd),
+            JointDrive::VelocityIdeal(_) => {
+                for (i, &w) in self.servo.iter().enumerate() {
+                    st.q[i] = q0[i] + w * elapsed;
+                    st.v[6 + i] = w;
+                    self.qdd[i] = 0.0;
+                }
+            }
+            JointDrive::VelocityPd { kp, kd, .. } => {
+                for (i, &w) in self.servo.iter().enumerate() {
+                    let q_ref = self.q_ref[i] + w * elapsed;
+                    let tau = kp * (q_ref - st.q[i]) + kd * (w - st.v[6 + i]);
+                    self.tau[6 + i] = clamp_symmetric(tau, self.limits[i].effort);
+                }
+            }
+            JointDrive::Torque(_) => {}
+        }
+        let prescribed = self.drive.is_prescribed();
+        let fluid = dynamics.stage_rates(
+            ts,
+            st.pose,
+            st.q,
+            st.v,
+            &self.tau,
+            prescribed.then_some(&self.qdd[..]),
+            st.vdot,
+        )?;
+        let powered = if prescribed { 6 } else { self.tau.len() };
+        st.aux_rate[0] = fluid;
+        st.aux_rate[1] = self.tau[..powered]
+            .iter()
+            .zip(&st.v[..powered])
+            .map(|(t, v)| t * v)
+            .sum();
+        Ok(())
+    }
 }
 
 /// The spatial vehicle-arm plant (module docs).
 #[derive(Debug, Clone)]
 pub struct SpatialPlant {
-    model: RigidBodyModel,
-    limits: Vec<JointLimits>,
-    hydro: Option<HydroLoads>,
-    thrusters: Option<Thrusters>,
-    drive: JointDrive,
+    dynamics: SystemDynamics,
+    rk4: Rk4,
+    inputs: StageInputs,
     dt: f64,
     time: f64,
     pose: VehiclePose,
@@ -152,22 +211,9 @@ pub struct SpatialPlant {
     v: Vec<f64>,
     thrust: Vec<f64>,
     thrust_command: Vec<f64>,
-    q_ref: Vec<f64>,
-    servo: Vec<f64>,
     body_wrench: Option<Vector6<f64>>,
-    fluid_work: f64,
-    actuator_work: f64,
-    // Per-step scratch.
-    ws: Workspace,
-    hws: Option<HydroWorkspace>,
-    bodies: Vec<BodyState>,
-    f_ext: Vec<Force>,
-    tau: Vec<f64>,
-    vdot: Vec<f64>,
-    k: [Slope; 4],
-    stage_q: Vec<f64>,
-    stage_v: Vec<f64>,
-    stage_qdd: Vec<f64>,
+    /// `[W_fluid, W_act]` (J), the augmented states of the RK4.
+    work: [f64; 2],
 }
 
 fn no_arm_hydrodynamics(params: &HydroParams, model: &SpatialModel) -> HydroParams {
@@ -226,28 +272,18 @@ impl SpatialPlant {
                 ));
             }
         }
-        let mut model = RigidBodyModel::from_spatial(spatial)?;
-        let (loads, thrusters) = match hydro {
-            Some(p) => {
-                let p = if arm_hydrodynamics {
-                    p.clone()
-                } else {
-                    no_arm_hydrodynamics(p, spatial)
-                };
-                let loads = p.bind(spatial, current, Weight::LeftToEngine)?;
-                model = model.with_gravity(Vector3::new(0.0, 0.0, p.gravity))?;
-                for (b, m) in loads.added_inertias().iter().enumerate() {
-                    model.set_added_inertia(b, m)?;
-                }
-                (Some(loads), p.thrusters.clone())
-            }
-            None => (None, None),
+        let hydro = match hydro {
+            Some(p) if !arm_hydrodynamics => Some(no_arm_hydrodynamics(p, spatial)),
+            Some(p) => Some(p.clone()),
+            None => None,
         };
-        let n_thr = thrusters.as_ref().map_or(0, Thrusters::len);
+        let dynamics = SystemDynamics::new(spatial, hydro.as_ref(), current)?;
+        let thrusters = dynamics.thrusters();
+        let n_thr = thrusters.map_or(0, Thrusters::len);
         let thrust_command = if thrust.is_empty() {
             vec![0.0; n_thr]
         } else {
-            let t = thrusters.as_ref().ok_or_else(|| {
+            let t = thrusters.ok_or_else(|| {
                 Error::invalid(
                     "thrust",
                     "thrust commands need a parameter file with thrusters",
@@ -257,7 +293,7 @@ impl SpatialPlant {
             check_finite("thrust", &thrust)?;
             thrust
         };
-        let thrust: Vec<f64> = match &thrusters {
+        let thrust: Vec<f64> = match thrusters {
             Some(t) => thrust_command.iter().map(|&c| t.saturate(c)).collect(),
             None => Vec::new(),
         };
@@ -282,52 +318,28 @@ impl SpatialPlant {
         let mut v = Vec::with_capacity(6 + l);
         v.extend_from_slice(&nu);
         v.extend_from_slice(&qd);
-        let ws = Workspace::new(&model);
-        let nb = model.n_bodies();
-        let nv = model.nv();
-        let slope = Slope {
-            p: Vector3::zeros(),
-            e: Quaternion::new(0.0, 0.0, 0.0, 0.0),
-            q: vec![0.0; l],
-            v: vec![0.0; nv],
-            fluid_power: 0.0,
-            actuator_power: 0.0,
-        };
-        let hws = loads.as_ref().map(HydroLoads::workspace);
-        let mut plant = SpatialPlant {
-            model,
-            limits,
-            hydro: loads,
-            thrusters,
+        let nv = dynamics.nv();
+        let inputs = StageInputs {
             drive,
+            limits,
+            servo: vec![0.0; l],
+            q_ref: q.clone(),
+            tau: vec![0.0; nv],
+            qdd: stage_qdd,
+        };
+        let mut plant = SpatialPlant {
+            rk4: Rk4::new(l, nv, 2),
+            dynamics,
+            inputs,
             dt,
             time: start_time,
             pose,
-            q: q.clone(),
+            q,
             v,
             thrust,
             thrust_command,
-            q_ref: q,
-            servo: vec![0.0; l],
             body_wrench: body_wrench.map(Vector6::from),
-            fluid_work: 0.0,
-            actuator_work: 0.0,
-            ws,
-            hws,
-            bodies: vec![
-                BodyState {
-                    rotation: nalgebra::Matrix3::identity(),
-                    twist: Vector6::zeros(),
-                };
-                nb
-            ],
-            f_ext: vec![Force::zeros(); nb],
-            tau: vec![0.0; nv],
-            vdot: vec![0.0; nv],
-            k: std::array::from_fn(|_| slope.clone()),
-            stage_q: vec![0.0; l],
-            stage_v: vec![0.0; nv],
-            stage_qdd,
+            work: [0.0; 2],
         };
         plant.kinetic_energy()?;
         Ok(plant)
@@ -335,17 +347,17 @@ impl SpatialPlant {
 
     /// The rigid-body model (with the added inertias).
     pub fn model(&self) -> &RigidBodyModel {
-        &self.model
+        self.dynamics.model()
     }
 
     /// The fluid loads, if any.
     pub fn hydro(&self) -> Option<&HydroLoads> {
-        self.hydro.as_ref()
+        self.dynamics.hydro()
     }
 
     /// The thrusters, if any.
     pub fn thrusters(&self) -> Option<&Thrusters> {
-        self.thrusters.as_ref()
+        self.dynamics.thrusters()
     }
 
     /// The step (s).
@@ -380,142 +392,56 @@ impl SpatialPlant {
 
     /// Work of the fluid wrenches since the start (J).
     pub fn fluid_work(&self) -> f64 {
-        self.fluid_work
+        self.work[0]
     }
 
     /// Work of the thrusters and torque-driven joints since the start (J).
     pub fn actuator_work(&self) -> f64 {
-        self.actuator_work
+        self.work[1]
     }
 
     /// Kinetic energy `T` of bodies and added fluid (J) at the state.
     pub fn kinetic_energy(&mut self) -> Result<f64> {
-        kinetic_energy(&self.model, &mut self.ws, &self.pose, &self.q, &self.v)
+        self.dynamics.kinetic_energy(&self.pose, &self.q, &self.v)
     }
 
     /// Potential energy of gravity `V` (J) at the state.
     pub fn potential_energy(&mut self) -> Result<f64> {
-        potential_energy(&self.model, &mut self.ws, &self.pose, &self.q)
+        self.dynamics.potential_energy(&self.pose, &self.q)
     }
 
     /// `v' = [nu'; q'']` at the state under the present inputs (the first
     /// stage of the next step).
     pub fn acceleration(&mut self) -> Result<&[f64]> {
         self.prepare_step()?;
-        self.stage_q.copy_from_slice(&self.q);
-        self.stage_v.copy_from_slice(&self.v);
-        let pose = self.pose;
-        self.stage(0, self.time, &pose)?;
-        Ok(&self.k[0].v)
+        let (inputs, dynamics, t0, q0) = (&mut self.inputs, &mut self.dynamics, self.time, &self.q);
+        self.rk4.first_slope(&self.pose, &self.q, &self.v, |st| {
+            inputs.slope(dynamics, t0, q0, st)
+        })
     }
 
     /// Inputs held over the step: the base wrench of the thrusts, the
     /// clamped torques or servo velocities.
     fn prepare_step(&mut self) -> Result<()> {
-        let base = match (&self.body_wrench, &self.thrusters) {
+        let base = match (&self.body_wrench, self.dynamics.thrusters()) {
             (Some(w), _) => *w,
             (None, Some(t)) => t.wrench(&self.thrust)?,
             (None, None) => Vector6::zeros(),
         };
-        self.tau[..6].copy_from_slice(base.as_slice());
-        let l = self.model.n_joints();
-        for i in 0..l {
-            let lim = &self.limits[i];
-            match &self.drive {
-                JointDrive::Torque(c) => {
-                    self.tau[6 + i] = clamp_symmetric(c[i], lim.effort);
-                }
+        let inp = &mut self.inputs;
+        inp.tau[..6].copy_from_slice(base.as_slice());
+        for (i, lim) in inp.limits.iter().enumerate() {
+            match &inp.drive {
+                JointDrive::Torque(c) => inp.tau[6 + i] = clamp_symmetric(c[i], lim.effort),
                 JointDrive::VelocityIdeal(c) => {
-                    self.servo[i] = servo_velocity(c[i], self.q[i], lim);
+                    inp.servo[i] = servo_velocity(c[i], self.q[i], lim);
                 }
                 JointDrive::VelocityPd { command, .. } => {
-                    self.servo[i] = clamp_symmetric(command[i], lim.velocity);
+                    inp.servo[i] = clamp_symmetric(command[i], lim.velocity);
                 }
                 JointDrive::Replay(_) => {}
             }
         }
-        Ok(())
-    }
-
-    /// Slope `s` at the stage time `ts` for the pose `pose` and the stage
-    /// buffers (module docs).
-    fn stage(&mut self, s: usize, ts: f64, pose: &VehiclePose) -> Result<()> {
-        let t0 = self.time;
-        let l = self.model.n_joints();
-        match &self.drive {
-            JointDrive::Replay(tr) => {
-                let (q, rest) = (&mut self.stage_q, &mut self.stage_v[6..]);
-                tr.sample(ts, q, rest, &mut self.stage_qdd);
-            }
-            JointDrive::VelocityIdeal(_) => {
-                for i in 0..l {
-                    self.stage_q[i] = self.q[i] + self.servo[i] * (ts - t0);
-                    self.stage_v[6 + i] = self.servo[i];
-                    self.stage_qdd[i] = 0.0;
-                }
-            }
-            JointDrive::VelocityPd { kp, kd, .. } => {
-                for i in 0..l {
-                    let q_ref = self.q_ref[i] + self.servo[i] * (ts - t0);
-                    let tau =
-                        kp * (q_ref - self.stage_q[i]) + kd * (self.servo[i] - self.stage_v[6 + i]);
-                    self.tau[6 + i] = clamp_symmetric(tau, self.limits[i].effort);
-                }
-            }
-            JointDrive::Torque(_) => {}
-        }
-        update_body_motion(
-            &self.model,
-            &mut self.ws,
-            pose,
-            &self.stage_q,
-            &self.stage_v,
-        )?;
-        for (b, st) in self.bodies.iter_mut().enumerate() {
-            if let (Some((r, _)), Some(tw)) = (self.ws.body_pose(b), self.ws.body_velocity(b)) {
-                *st = BodyState {
-                    rotation: r,
-                    twist: tw,
-                };
-            }
-        }
-        let mut fluid_power = 0.0;
-        match (&self.hydro, &mut self.hws) {
-            (Some(h), Some(hws)) => {
-                let w = h.evaluate(hws, ts, &self.bodies)?;
-                for (b, f) in self.f_ext.iter_mut().enumerate() {
-                    let tw = &self.bodies[b].twist;
-                    *f = w[b] + kirchhoff_force(&h.added_inertias()[b], tw);
-                    fluid_power += tw.dot(f);
-                }
-            }
-            _ => self.f_ext.iter_mut().for_each(|f| f.fill(0.0)),
-        }
-        let k = &mut self.k[s];
-        if self.drive.is_prescribed() {
-            let tau_b = Vector6::from_column_slice(&self.tau[..6]);
-            self.vdot[6..].copy_from_slice(&self.stage_qdd);
-            let a = hybrid_base_acceleration(
-                &self.model,
-                &mut self.ws,
-                &tau_b,
-                &mut self.vdot,
-                Some(&self.f_ext),
-            )?;
-            k.v[..6].copy_from_slice(a.as_slice());
-            k.v[6..].copy_from_slice(&self.stage_qdd);
-            k.actuator_power = tau_b.dot(&Vector6::from_column_slice(&self.stage_v[..6]));
-        } else {
-            let a = aba_at_body_motion(&self.model, &mut self.ws, &self.tau, Some(&self.f_ext))?;
-            k.v.copy_from_slice(a.as_slice());
-            k.actuator_power = self.tau.iter().zip(&self.stage_v).map(|(t, v)| t * v).sum();
-        }
-        k.fluid_power = fluid_power;
-        let sv = &self.stage_v;
-        let nu_lin = Vector3::new(sv[0], sv[1], sv[2]);
-        k.p = pose.rotation() * nu_lin;
-        k.e = pose.orientation.quaternion() * Quaternion::new(0.0, sv[3], sv[4], sv[5]) * 0.5;
-        k.q.copy_from_slice(&sv[6..]);
         Ok(())
     }
 
@@ -537,67 +463,34 @@ impl SpatialPlant {
         }
         let t0 = self.time;
         self.prepare_step()?;
-        let (p0, e0) = (self.pose.position, *self.pose.orientation.quaternion());
-        let weights = [0.0, 0.5 * dt, 0.5 * dt, dt];
-        for (s, &h) in weights.iter().enumerate() {
-            let (mut p, mut e) = (p0, e0);
-            self.stage_q.copy_from_slice(&self.q);
-            self.stage_v.copy_from_slice(&self.v);
-            if s > 0 {
-                let prev = &self.k[s - 1];
-                p += prev.p * h;
-                e += prev.e * h;
-                for (x, d) in self.stage_q.iter_mut().zip(&prev.q) {
-                    *x += h * d;
-                }
-                for (x, d) in self.stage_v.iter_mut().zip(&prev.v) {
-                    *x += h * d;
-                }
-            }
-            let pose = VehiclePose::new(p, UnitQuaternion::new_normalize(e));
-            self.stage(s, t0 + h, &pose)?;
-        }
-        let c = dt / 6.0;
-        let [k1, k2, k3, k4] = &self.k;
-        let p = p0 + (k1.p + k2.p * 2.0 + k3.p * 2.0 + k4.p) * c;
-        let e = e0 + (k1.e + k2.e * 2.0 + k3.e * 2.0 + k4.e) * c;
-        let comb = |a: f64, b: f64, cc: f64, d: f64| c * (a + 2.0 * b + 2.0 * cc + d);
-        for (i, x) in self.q.iter_mut().enumerate() {
-            *x += comb(k1.q[i], k2.q[i], k3.q[i], k4.q[i]);
-        }
-        for (i, x) in self.v.iter_mut().enumerate() {
-            *x += comb(k1.v[i], k2.v[i], k3.v[i], k4.v[i]);
-        }
-        self.fluid_work += comb(
-            k1.fluid_power,
-            k2.fluid_power,
-            k3.fluid_power,
-            k4.fluid_power,
-        );
-        self.actuator_work += comb(
-            k1.actuator_power,
-            k2.actuator_power,
-            k3.actuator_power,
-            k4.actuator_power,
-        );
-        self.pose = VehiclePose::new(p, UnitQuaternion::new_normalize(e));
+        let (inputs, dynamics, q0) = (&mut self.inputs, &mut self.dynamics, &self.q);
+        let pose = self
+            .rk4
+            .step(&self.pose, &self.q, &self.v, &self.work, dt, |st| {
+                inputs.slope(dynamics, t0, q0, st)
+            })?;
+        self.pose = pose;
+        self.q.copy_from_slice(self.rk4.q());
+        self.v.copy_from_slice(self.rk4.v());
+        self.work.copy_from_slice(self.rk4.aux());
         let t1 = t0 + dt;
-        match &self.drive {
+        let inp = &mut self.inputs;
+        match &inp.drive {
             JointDrive::Replay(tr) => {
-                tr.sample(t1, &mut self.q, &mut self.v[6..], &mut self.stage_qdd);
+                tr.sample(t1, &mut self.q, &mut self.v[6..], &mut inp.qdd);
             }
             JointDrive::VelocityIdeal(_) => {
                 // q advanced by dt * servo through the slopes.
-                self.v[6..].copy_from_slice(&self.servo);
+                self.v[6..].copy_from_slice(&inp.servo);
             }
             JointDrive::VelocityPd { .. } => {
-                for (r, c) in self.q_ref.iter_mut().zip(&self.servo) {
+                for (r, c) in inp.q_ref.iter_mut().zip(&inp.servo) {
                     *r += c * dt;
                 }
             }
             JointDrive::Torque(_) => {}
         }
-        if let Some(t) = &self.thrusters {
+        if let Some(t) = self.dynamics.thrusters() {
             t.step(&mut self.thrust, &self.thrust_command, dt)?;
         }
         self.time = t1;

@@ -53,8 +53,11 @@ use nalgebra::{DMatrix, Quaternion, Vector3, Vector6};
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::spatial::dynamics::body_motion::{aba_at_body_motion, update_body_motion};
+use crate::spatial::dynamics::hybrid::hybrid_base_acceleration;
 use crate::spatial::dynamics::integrator::Rk4;
-use crate::spatial::dynamics::{crba, kinetic_energy, rnea, Force, RigidBodyModel, Workspace};
+use crate::spatial::dynamics::{
+    crba, kinetic_energy, potential_energy, rnea, Force, RigidBodyModel, Workspace,
+};
 use crate::spatial::hydrodynamics::coriolis::kirchhoff_force;
 use crate::spatial::hydrodynamics::{
     BodyState, HydroLoads, HydroParams, HydroWorkspace, OceanCurrent, Weight,
@@ -156,6 +159,18 @@ impl Engine {
         Ok(())
     }
 
+    /// The power of the fluid wrenches of the last
+    /// [`Engine::fluid_wrenches_at`], `sum_b nu_b . f_b` (W; zero in vacuum).
+    fn fluid_power(&self) -> f64 {
+        if self.hydro.is_none() {
+            return 0.0;
+        }
+        self.bodies
+            .iter()
+            .zip(&self.f_ext)
+            .fold(0.0, |w, (st, f)| w + st.twist.dot(f))
+    }
+
     /// `v'` at `(pose, q, v)` under `tau` and the fluid (ABA), in the
     /// workspace.
     fn forward(
@@ -236,7 +251,7 @@ impl SystemDynamics {
             zero: vec![0.0; nv],
             tau: vec![0.0; nv],
             thrust: vec![0.0; thrusters.as_ref().map_or(0, Thrusters::len)],
-            rk4: Rk4::new(l, nv),
+            rk4: Rk4::new(l, nv, 0),
             thrusters,
         })
     }
@@ -351,6 +366,14 @@ impl SystemDynamics {
         kinetic_energy(&e.model, &mut e.ws, pose, q, v).map_err(overflow)
     }
 
+    /// Potential energy of gravity `V` (J) at `(pose, q)`
+    /// ([`crate::spatial::dynamics::potential_energy()`]).
+    pub fn potential_energy(&mut self, pose: &VehiclePose, q: &[f64]) -> Result<f64> {
+        self.check_configuration(pose, q)?;
+        let e = &mut self.engine;
+        potential_energy(&e.model, &mut e.ws, pose, q).map_err(overflow)
+    }
+
     /// `T f` of the thrusts `thrust` clamped to the limits, added to
     /// `self.tau[..6]`.
     fn add_thrust(&mut self, thrust: &[f64]) -> Result<()> {
@@ -400,8 +423,9 @@ impl SystemDynamics {
         let (engine, tau) = (&mut self.engine, &self.tau);
         let next = self
             .rk4
-            .step(pose, q, v, dt, |h, pose, q, v, vdot| {
-                vdot.copy_from_slice(engine.forward(t + h, pose, q, v, tau)?);
+            .step(pose, q, v, &[], dt, |st| {
+                st.vdot
+                    .copy_from_slice(engine.forward(t + st.h, st.pose, st.q, st.v, tau)?);
                 Ok(())
             })
             .map_err(overflow)?;
@@ -418,5 +442,50 @@ impl SystemDynamics {
         v.copy_from_slice(self.rk4.v());
         *pose = next;
         Ok(())
+    }
+
+    /// The slope of one integrator stage of a driven plant at time `t`
+    /// (s): the fluid wrenches at `(pose, q, v)`, then `v'` into `vdot`,
+    /// by the articulated-body algorithm under `tau` (`6 + l`) when
+    /// `prescribed` is `None`, or with the joint accelerations `q''` of
+    /// `prescribed` imposed by the hybrid dynamics
+    /// ([`hybrid_base_acceleration`]: only the base rows `tau[..6]` act,
+    /// `vdot[6..] = q''`). Returns the power of the fluid wrenches
+    /// `sum_b nu_b . f_b` (W). Lengths are the caller's (the plant's
+    /// buffers, sized at construction); values are checked by the passes.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn stage_rates(
+        &mut self,
+        t: f64,
+        pose: &VehiclePose,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        prescribed: Option<&[f64]>,
+        vdot: &mut [f64],
+    ) -> Result<f64> {
+        let e = &mut self.engine;
+        e.fluid_wrenches_at(t, pose, q, v)?;
+        match prescribed {
+            Some(qdd) => {
+                let tau_b = Vector6::from_column_slice(&tau[..6]);
+                vdot[6..].copy_from_slice(qdd);
+                let a =
+                    hybrid_base_acceleration(&e.model, &mut e.ws, &tau_b, vdot, Some(&e.f_ext))?;
+                vdot[..6].copy_from_slice(a.as_slice());
+            }
+            None => {
+                let a = aba_at_body_motion(&e.model, &mut e.ws, tau, Some(&e.f_ext))?;
+                vdot.copy_from_slice(a.as_slice());
+            }
+        }
+        Ok(e.fluid_power())
+    }
+
+    /// Replace the ocean current of the fluid loads (no effect in vacuum).
+    pub(crate) fn set_current(&mut self, current: OceanCurrent) {
+        if let Some(h) = &mut self.engine.hydro {
+            h.set_current(current);
+        }
     }
 }

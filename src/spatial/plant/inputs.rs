@@ -22,7 +22,7 @@ impl SpatialPlant {
         check_len("thrust", self.thrust_command.len(), command.len())?;
         check_finite("thrust", command)?;
         self.thrust_command.copy_from_slice(command);
-        if let Some(t) = &self.thrusters {
+        if let Some(t) = self.dynamics.thrusters() {
             if t.time_constant() == 0.0 {
                 for (f, &c) in self.thrust.iter_mut().zip(command) {
                     *f = t.saturate(c);
@@ -57,18 +57,16 @@ impl SpatialPlant {
     /// next step on; no effect in vacuum.
     pub fn set_current(&mut self, v_c: &[f64; 3]) -> Result<()> {
         let c = OceanCurrent::constant(Vector3::from(*v_c))?;
-        if let Some(h) = &mut self.hydro {
-            h.set_current(c);
-        }
+        self.dynamics.set_current(c);
         Ok(())
     }
 
     /// Set the joint commands of a torque or velocity drive (efforts or
     /// velocities, one per joint); refused under a replay.
     pub fn set_joint_command(&mut self, command: &[f64]) -> Result<()> {
-        check_len("joint command", self.model.n_joints(), command.len())?;
+        check_len("joint command", self.dynamics.n_joints(), command.len())?;
         check_finite("joint command", command)?;
-        match &mut self.drive {
+        match &mut self.inputs.drive {
             JointDrive::Torque(c) | JointDrive::VelocityIdeal(c) => c.copy_from_slice(command),
             JointDrive::VelocityPd { command: c, .. } => c.copy_from_slice(command),
             JointDrive::Replay(_) => {

@@ -79,7 +79,7 @@ impl Reader<'_> {
 
 impl SpatialPlant {
     fn joint_command(&self) -> Option<&[f64]> {
-        match &self.drive {
+        match &self.inputs.drive {
             JointDrive::Torque(c) | JointDrive::VelocityIdeal(c) => Some(c),
             JointDrive::VelocityPd { command, .. } => Some(command),
             JointDrive::Replay(_) => None,
@@ -115,10 +115,10 @@ impl SpatialPlant {
             &self.v,
             &self.thrust,
             &self.thrust_command,
-            &self.q_ref,
+            &self.inputs.q_ref,
             self.joint_command().unwrap_or(&[]),
             wrench,
-            &[self.fluid_work, self.actuator_work],
+            &self.work,
         ];
         for x in fields.iter().flat_map(|f| f.iter()) {
             out.extend_from_slice(&x.to_le_bytes());
@@ -161,7 +161,7 @@ impl SpatialPlant {
                 e.norm()
             )));
         }
-        if let Some(t) = &self.thrusters {
+        if let Some(t) = self.dynamics.thrusters() {
             let lim = t.limits();
             if let Some(k) = thrust
                 .iter()
@@ -181,8 +181,8 @@ impl SpatialPlant {
                 "thrust under a body-wrench input, where the thrusters are idle",
             ));
         }
-        if let JointDrive::VelocityIdeal(_) = &self.drive {
-            for (i, lim) in self.limits.iter().enumerate() {
+        if let JointDrive::VelocityIdeal(_) = &self.inputs.drive {
+            for (i, lim) in self.inputs.limits.iter().enumerate() {
                 let w = v[6 + i];
                 if lim.velocity.is_finite() && lim.velocity > 0.0 && w.abs() > lim.velocity {
                     return Err(refuse(format!(
@@ -202,8 +202,8 @@ impl SpatialPlant {
         self.v.copy_from_slice(&v);
         self.thrust.copy_from_slice(&thrust);
         self.thrust_command.copy_from_slice(&thrust_command);
-        self.q_ref.copy_from_slice(&q_ref);
-        match &mut self.drive {
+        self.inputs.q_ref.copy_from_slice(&q_ref);
+        match &mut self.inputs.drive {
             JointDrive::Torque(c) | JointDrive::VelocityIdeal(c) => c.copy_from_slice(&command),
             JointDrive::VelocityPd { command: c, .. } => c.copy_from_slice(&command),
             JointDrive::Replay(_) => {}
@@ -211,8 +211,7 @@ impl SpatialPlant {
         if let Some(w) = &mut self.body_wrench {
             *w = Vector6::from_column_slice(&wrench);
         }
-        self.fluid_work = work[0];
-        self.actuator_work = work[1];
+        self.work = work;
         Ok(())
     }
 }
