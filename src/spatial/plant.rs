@@ -19,7 +19,8 @@
 //!   and the thrusters stay idle;
 //! * `f_b` the fluid wrench on body `b` (its frame, about its origin) of
 //!   [`crate::spatial::hydrodynamics::HydroLoads::evaluate`] plus
-//!   `C_A,b(nu_b) nu_b` ([`kirchhoff_force`]). The engine's velocity-product
+//!   `C_A,b(nu_b) nu_b`
+//!   ([`crate::spatial::hydrodynamics::coriolis::kirchhoff_force`]). The engine's velocity-product
 //!   term `v_b x* (I_RB,b + M_A,b) v_b` already contains Fossen's
 //!   `C_A(nu_b) nu_b` (Fossen 2021, Eqs. 6.43-6.44 are Kirchhoff's form),
 //!   while the fluid wrench contains `-C_A(nu_r,b) nu_r,b`; adding
@@ -63,6 +64,7 @@ use crate::spatial::hydrodynamics::{HydroLoads, HydroParams, OceanCurrent};
 use crate::spatial::joint_drive::{clamp_symmetric, servo_velocity, JointDrive};
 use crate::spatial::model::{JointLimits, SpatialModel};
 use crate::spatial::pose::VehiclePose;
+use crate::spatial::replay::JointTrajectory;
 use crate::spatial::system_dynamics::SystemDynamics;
 use crate::spatial::thrusters::Thrusters;
 
@@ -140,6 +142,49 @@ struct StageInputs {
     tau: Vec<f64>,
     /// Prescribed joint accelerations `q''` at the stage.
     qdd: Vec<f64>,
+    memo: ReplayMemo,
+}
+
+/// The last sample of a replayed trajectory. RK4's second and third stages
+/// share their time and its last stage is the end of the step and the next
+/// step's first, so a replay samples two new times per step, not five.
+#[derive(Debug, Clone)]
+struct ReplayMemo {
+    /// The time of the sample (s; NaN: none yet).
+    t: f64,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+}
+
+impl ReplayMemo {
+    fn new(l: usize) -> Self {
+        ReplayMemo {
+            t: f64::NAN,
+            q: vec![0.0; l],
+            qd: vec![0.0; l],
+            qdd: vec![0.0; l],
+        }
+    }
+
+    /// `tr`'s positions, rates and accelerations at `t` (s), sampled anew
+    /// unless `t` is the time of the last sample (bit for bit).
+    fn sample(
+        &mut self,
+        tr: &JointTrajectory,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+        qdd: &mut [f64],
+    ) {
+        if self.t.to_bits() != t.to_bits() {
+            tr.sample(t, &mut self.q, &mut self.qd, &mut self.qdd);
+            self.t = t;
+        }
+        q.copy_from_slice(&self.q);
+        qd.copy_from_slice(&self.qd);
+        qdd.copy_from_slice(&self.qdd);
+    }
 }
 
 impl StageInputs {
@@ -160,7 +205,10 @@ impl StageInputs {
         let ts = t0 + st.h;
         let elapsed = ts - t0;
         match &self.drive {
-            JointDrive::Replay(tr) => tr.sample(ts, st.q, &mut st.v[6..], &mut self.qdd),
+            JointDrive::Replay(tr) => {
+                self.memo
+                    .sample(tr, ts, st.q, &mut st.v[6..], &mut self.qdd);
+            }
             JointDrive::VelocityIdeal(_) => {
                 for (i, &w) in self.servo.iter().enumerate() {
                     st.q[i] = q0[i] + w * elapsed;
@@ -326,6 +374,7 @@ impl SpatialPlant {
             q_ref: q.clone(),
             tau: vec![0.0; nv],
             qdd: stage_qdd,
+            memo: ReplayMemo::new(l),
         };
         let mut plant = SpatialPlant {
             rk4: Rk4::new(l, nv, 2),
@@ -477,7 +526,8 @@ impl SpatialPlant {
         let inp = &mut self.inputs;
         match &inp.drive {
             JointDrive::Replay(tr) => {
-                tr.sample(t1, &mut self.q, &mut self.v[6..], &mut inp.qdd);
+                inp.memo
+                    .sample(tr, t1, &mut self.q, &mut self.v[6..], &mut inp.qdd);
             }
             JointDrive::VelocityIdeal(_) => {
                 // q advanced by dt * servo through the slopes.

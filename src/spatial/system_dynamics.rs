@@ -20,13 +20,15 @@
 //!   `f_b = w_b + C_A,b(nu_b) nu_b` with `w_b` the wrench of
 //!   [`crate::spatial::hydrodynamics::HydroLoads::evaluate`] (buoyancy,
 //!   damping `D(nu_r) nu_r`, `-C_A(nu_r) nu_r` and `M_A nu_c'` in the
-//!   current). The engine's velocity product on `I_RB + M_A` already holds
+//!   current), both from
+//!   [`crate::spatial::hydrodynamics::HydroLoads::evaluate_for_engine`].
+//!   The engine's velocity product on `I_RB + M_A` already holds
 //!   `C_A(nu_b) nu_b` (Kirchhoff's form, Fossen 2021, Eqs. 6.43-6.44), which
 //!   `f_b` cancels, so the vehicle obeys Fossen's
 //!   `(M_RB + M_A) nu' + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta)
 //!   = tau + M_A nu_c'` (Fossen 2021, Ch. 6 with Ch. 8's relative velocity),
-//!   and every link the same from its cylinders; the plant's split, so the
-//!   two agree exactly.
+//!   and every link the same from its cylinders; the plant steps this same
+//!   system.
 //! * Inverse dynamics `tau = M v' + n` (RNEA with the fluid wrenches of the
 //!   state), forward dynamics `v' = M^-1 (tau - n)` by the articulated-body
 //!   algorithm, O(l) (Featherstone 2008, Table 7.1).
@@ -49,16 +51,15 @@
 //! value the computation makes non-finite from finite inputs is
 //! [`Error::Numerical`]. After [`SystemDynamics::new`] no call allocates.
 
-use nalgebra::{DMatrix, Quaternion, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, Quaternion, Vector3, Vector6, U6};
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::spatial::dynamics::body_motion::{aba_at_body_motion, update_body_motion};
-use crate::spatial::dynamics::hybrid::hybrid_base_acceleration;
+use crate::spatial::dynamics::hybrid::{base_inertia_factor, hybrid_base_acceleration_factored};
 use crate::spatial::dynamics::integrator::Rk4;
 use crate::spatial::dynamics::{
     crba, kinetic_energy, potential_energy, rnea, Force, RigidBodyModel, Workspace,
 };
-use crate::spatial::hydrodynamics::coriolis::kirchhoff_force;
 use crate::spatial::hydrodynamics::{
     BodyState, HydroLoads, HydroParams, HydroWorkspace, OceanCurrent, Weight,
 };
@@ -76,6 +77,13 @@ struct Engine {
     hws: Option<HydroWorkspace>,
     bodies: Vec<BodyState>,
     f_ext: Vec<Force>,
+    /// The factor of the composite inertia `M_bb(q)` of the hybrid dynamics
+    /// and the joint positions it was computed at (bit for bit; NaN: none).
+    /// RK4's second and third stages share their time, and its last stage
+    /// is the next step's first, so under prescribed joints every other
+    /// stage finds the joints where the factor was computed.
+    base_inertia: Option<Cholesky<f64, U6>>,
+    base_inertia_q: Vec<f64>,
 }
 
 /// The spatial system's dynamics at any state (module docs).
@@ -142,20 +150,16 @@ impl Engine {
             return Ok(());
         };
         for (b, st) in self.bodies.iter_mut().enumerate() {
+            // Non-finite states are refused by the evaluation.
             if let (Some((r, _)), Some(tw)) = (self.ws.body_pose(b), self.ws.body_velocity(b)) {
-                if !(r.iter().chain(tw.iter()).all(|x| x.is_finite())) {
-                    return Err(Error::NonFinite { what: "body state" });
-                }
                 *st = BodyState {
                     rotation: r,
                     twist: tw,
                 };
             }
         }
-        let w = h.evaluate(hws, t, &self.bodies)?;
-        for (b, f) in self.f_ext.iter_mut().enumerate() {
-            *f = w[b] + kirchhoff_force(&h.added_inertias()[b], &self.bodies[b].twist);
-        }
+        let w = h.evaluate_for_engine(hws, t, &self.bodies)?;
+        self.f_ext.copy_from_slice(w);
         Ok(())
     }
 
@@ -243,6 +247,8 @@ impl SystemDynamics {
                 nb
             ],
             f_ext: vec![Force::zeros(); nb],
+            base_inertia: None,
+            base_inertia_q: vec![f64::NAN; l],
             model,
             hydro: loads,
         };
@@ -449,9 +455,11 @@ impl SystemDynamics {
     /// by the articulated-body algorithm under `tau` (`6 + l`) when
     /// `prescribed` is `None`, or with the joint accelerations `q''` of
     /// `prescribed` imposed by the hybrid dynamics
-    /// ([`hybrid_base_acceleration`]: only the base rows `tau[..6]` act,
+    /// ([`crate::spatial::dynamics::hybrid::hybrid_base_acceleration`]:
+    /// only the base rows `tau[..6]` act,
     /// `vdot[6..] = q''`). Returns the power of the fluid wrenches
-    /// `sum_b nu_b . f_b` (W). Lengths are the caller's (the plant's
+    /// `sum_b nu_b . f_b` (W). The factor of `M_bb(q)` is kept while the
+    /// prescribed `q` repeats. Lengths are the caller's (the plant's
     /// buffers, sized at construction); values are checked by the passes.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn stage_rates(
@@ -465,19 +473,35 @@ impl SystemDynamics {
         vdot: &mut [f64],
     ) -> Result<f64> {
         let e = &mut self.engine;
-        e.fluid_wrenches_at(t, pose, q, v)?;
         match prescribed {
             Some(qdd) => {
+                e.fluid_wrenches_at(t, pose, q, v)?;
+                let same_q = e
+                    .base_inertia_q
+                    .iter()
+                    .zip(q)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                let m_bb = match (&e.base_inertia, same_q) {
+                    (Some(m), true) => m,
+                    _ => {
+                        let m = base_inertia_factor(&e.model, &mut e.ws)?;
+                        e.base_inertia_q.copy_from_slice(q);
+                        e.base_inertia.insert(m)
+                    }
+                };
                 let tau_b = Vector6::from_column_slice(&tau[..6]);
                 vdot[6..].copy_from_slice(qdd);
-                let a =
-                    hybrid_base_acceleration(&e.model, &mut e.ws, &tau_b, vdot, Some(&e.f_ext))?;
+                let a = hybrid_base_acceleration_factored(
+                    &e.model,
+                    &mut e.ws,
+                    &tau_b,
+                    vdot,
+                    Some(&e.f_ext),
+                    m_bb,
+                )?;
                 vdot[..6].copy_from_slice(a.as_slice());
             }
-            None => {
-                let a = aba_at_body_motion(&e.model, &mut e.ws, tau, Some(&e.f_ext))?;
-                vdot.copy_from_slice(a.as_slice());
-            }
+            None => vdot.copy_from_slice(e.forward(t, pose, q, v, tau)?),
         }
         Ok(e.fluid_power())
     }

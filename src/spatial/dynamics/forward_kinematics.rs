@@ -38,7 +38,10 @@ pub(crate) fn check_generalized(
     check_finite(what, x)
 }
 
-/// Transforms, poses and gravity (unchecked arguments).
+/// Transforms, poses and gravity (unchecked arguments). The joint
+/// transforms are recomputed only when `q` differs from the last call's on
+/// this workspace, which belongs to `model` (the model's joints do not
+/// change after construction).
 pub(crate) fn update_positions(
     model: &RigidBodyModel,
     ws: &mut Workspace,
@@ -49,14 +52,24 @@ pub(crate) fn update_positions(
     ws.rot[0] = r0;
     ws.pos[0] = pose.position;
     ws.grav[0] = r0.tr_mul(model.gravity());
+    let placed = ws
+        .placed_q
+        .iter()
+        .zip(q)
+        .all(|(a, b)| a.to_bits() == b.to_bits());
     for i in 1..model.n_bodies() {
         let p = model.parent_of(i);
-        let t = model.tree_joint(i).placement(q[i - 1]);
-        ws.xup[i] = SpatialTransform::from_placement(&t);
+        if !placed {
+            let t = model.tree_joint(i).placement(q[i - 1]);
+            ws.placement[i] = t;
+            ws.xup[i] = SpatialTransform::from_placement(&t);
+        }
+        let t = ws.placement[i];
         ws.pos[i] = ws.pos[p] + ws.rot[p] * t.translation;
         ws.rot[i] = ws.rot[p] * t.rotation;
         ws.grav[i] = t.rotation.tr_mul(&ws.grav[p]);
     }
+    ws.placed_q.copy_from_slice(q);
 }
 
 /// Body velocities and `c_i` (unchecked; after [`update_positions`]).

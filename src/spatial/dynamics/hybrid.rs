@@ -15,7 +15,7 @@
 //! Table 6.2, rigid plus added inertia). The joint efforts that realise the
 //! motion are the joint rows of `RNEA(x, v, [nu'; q''], f_ext)`.
 
-use nalgebra::Vector6;
+use nalgebra::{Cholesky, Vector6, U6};
 
 use crate::error::{check_len, Error, Result};
 
@@ -38,6 +38,47 @@ pub fn hybrid_base_acceleration(
     vdot: &mut [f64],
     f_ext: Option<&[Force]>,
 ) -> Result<Vector6<f64>> {
+    let m_bb = base_inertia_factor(model, ws)?;
+    hybrid_base_acceleration_factored(model, ws, tau_b, vdot, f_ext, &m_bb)
+}
+
+/// The Cholesky factor of `M_bb`, the composite spatial inertia of the
+/// whole system in `{b}` about its origin (rigid plus added; the first loop
+/// of Featherstone 2008, Table 6.2), at the joint positions of the last
+/// [`super::body_motion::update_body_motion`] on `ws`. `M_bb` depends on
+/// the joint positions only (not on the vehicle's pose or any velocity), so
+/// a caller may keep the factor for as long as the joints stay where they
+/// are. Refuses an `M_bb` that is not positive definite.
+pub fn base_inertia_factor(
+    model: &RigidBodyModel,
+    ws: &mut Workspace,
+) -> Result<Cholesky<f64, U6>> {
+    let nb = model.n_bodies();
+    for i in 0..nb {
+        ws.inertia[i] = *model.total_inertia(i);
+    }
+    for i in (1..nb).rev() {
+        let ic = ws.xup[i].transpose_apply_inertia(&ws.inertia[i]);
+        ws.inertia[model.parent_of(i)] += ic;
+    }
+    let m_bb = (ws.inertia[0] + ws.inertia[0].transpose()) * 0.5;
+    m_bb.cholesky().ok_or_else(|| Error::Numerical {
+        what: "the composite inertia of the system is not positive definite".to_string(),
+    })
+}
+
+/// [`hybrid_base_acceleration`] with the factor `m_bb` of
+/// [`base_inertia_factor`] at the joint positions of the last
+/// [`super::body_motion::update_body_motion`] on `ws` (a factor of other
+/// positions gives the dynamics of a wrong inertia).
+pub fn hybrid_base_acceleration_factored(
+    model: &RigidBodyModel,
+    ws: &mut Workspace,
+    tau_b: &Vector6<f64>,
+    vdot: &mut [f64],
+    f_ext: Option<&[Force]>,
+    m_bb: &Cholesky<f64, U6>,
+) -> Result<Vector6<f64>> {
     check_len("v'", model.nv(), vdot.len())?;
     vdot[..6].fill(0.0);
     check_generalized(model, "v'", vdot)?;
@@ -49,18 +90,5 @@ pub fn hybrid_base_acceleration(
     }
     rnea_unchecked(model, ws, Some(vdot), f_ext, true);
     let rhs = tau_b - ws.tau.fixed_rows::<6>(0);
-    // Composite inertia, inward (the first loop of Table 6.2).
-    let nb = model.n_bodies();
-    for i in 0..nb {
-        ws.inertia[i] = *model.total_inertia(i);
-    }
-    for i in (1..nb).rev() {
-        let ic = ws.xup[i].transpose_apply_inertia(&ws.inertia[i]);
-        ws.inertia[model.parent_of(i)] += ic;
-    }
-    let m_bb = (ws.inertia[0] + ws.inertia[0].transpose()) * 0.5;
-    let chol = m_bb.cholesky().ok_or_else(|| Error::Numerical {
-        what: "the composite inertia of the system is not positive definite".to_string(),
-    })?;
-    Ok(chol.solve(&rhs))
+    Ok(m_bb.solve(&rhs))
 }

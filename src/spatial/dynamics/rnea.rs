@@ -29,7 +29,7 @@ use super::forward_kinematics::{
     check_configuration, check_generalized, update_positions, update_velocities,
 };
 use super::rigid_body_model::RigidBodyModel;
-use super::spatial_algebra::{cross_force, spatial, Force, Motion};
+use super::spatial_algebra::{cross_force, Force, Motion};
 use super::workspace::Workspace;
 
 /// `tau` for the given state and acceleration (module docs); `f_ext` one
@@ -79,7 +79,9 @@ pub(crate) fn rnea_unchecked(
         let v = ws.vel[i];
         let mut f = inertia * a + cross_force(&v, &(inertia * v)) - wrench(f_ext, i);
         if with_gravity {
-            f -= model.rigid_spatial(i) * spatial(&ws.grav[i], &nalgebra::Vector3::zeros());
+            // The weight: the rigid inertia times the linear acceleration
+            // `g` (the angular part of `[g; 0]` is zero).
+            f -= model.rigid_spatial(i).fixed_columns::<3>(0) * ws.grav[i];
         }
         ws.force[i] = f;
     }

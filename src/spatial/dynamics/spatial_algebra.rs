@@ -33,6 +33,24 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
+/// `S(r) M`: column by column `r x m_j`.
+fn skew_times(r: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        r.cross(&m.column(0).into_owned()),
+        r.cross(&m.column(1).into_owned()),
+        r.cross(&m.column(2).into_owned()),
+    ])
+}
+
+/// `M S(r)`: row by row `m_i x r` (as `m_i^T S(r) = (S(r)^T m_i)^T`).
+fn times_skew(m: &Matrix3<f64>, r: &Vector3<f64>) -> Matrix3<f64> {
+    let row = |i: usize| {
+        let mi = Vector3::new(m[(i, 0)], m[(i, 1)], m[(i, 2)]);
+        mi.cross(r).transpose()
+    };
+    Matrix3::from_rows(&[row(0), row(1), row(2)])
+}
+
 /// The linear part of a spatial vector.
 #[inline]
 pub fn linear(m: &Vector6<f64>) -> Vector3<f64> {
@@ -201,10 +219,44 @@ impl SpatialTransform {
     }
 
     /// `X^T I X`: a spatial inertia in `B` coordinates seen in `A`
-    /// coordinates (Featherstone Eq. 2.66).
+    /// coordinates (Featherstone Eq. 2.66), for any 6 x 6 `I` (rigid plus
+    /// added inertia), by 3 x 3 blocks. With `X = diag(E, E) T`,
+    /// `T = [[1, -S], [0, 1]]`, `S = S(r)` and `E^T I E` blockwise
+    /// `J = [[A, B], [C, D]]`:
+    /// `X^T I X = [[A, B - A S], [C + S A, D - C S + S (B - A S)]]`,
+    /// the products with `S` taken as cross products.
     pub fn transpose_apply_inertia(&self, inertia: &SpatialInertia) -> SpatialInertia {
-        let x = self.motion_matrix();
-        x.transpose() * inertia * x
+        let (e, r) = (&self.rotation, &self.translation);
+        let et = e.transpose();
+        let block = |i: usize, j: usize| -> Matrix3<f64> {
+            Matrix3::new(
+                inertia[(i, j)],
+                inertia[(i, j + 1)],
+                inertia[(i, j + 2)],
+                inertia[(i + 1, j)],
+                inertia[(i + 1, j + 1)],
+                inertia[(i + 1, j + 2)],
+                inertia[(i + 2, j)],
+                inertia[(i + 2, j + 1)],
+                inertia[(i + 2, j + 2)],
+            )
+        };
+        let a = et * (block(0, 0) * e);
+        let b = et * (block(0, 3) * e);
+        let c = et * (block(3, 0) * e);
+        let d = et * (block(3, 3) * e);
+        let y12 = b - times_skew(&a, r);
+        let y21 = c + skew_times(r, &a);
+        let y22 = d - times_skew(&c, r) + skew_times(r, &y12);
+        Matrix6::from_fn(|i, j| {
+            let blk = match (i < 3, j < 3) {
+                (true, true) => &a,
+                (true, false) => &y12,
+                (false, true) => &y21,
+                (false, false) => &y22,
+            };
+            blk[(i % 3, j % 3)]
+        })
     }
 
     /// `self * first`: the transform from `first`'s `A` to `self`'s `B`,
@@ -230,6 +282,19 @@ mod tests {
 
     fn sample_motion() -> Motion {
         Motion::new(0.1, -0.4, 0.7, 0.3, 0.2, -0.5)
+    }
+
+    #[test]
+    fn blockwise_congruence_is_the_dense_product() {
+        // A general (non-symmetric) 6 x 6 matrix: every block of the
+        // blockwise X^T I X against the dense product of the matrices.
+        let x = sample_transform();
+        let i =
+            Matrix6::from_fn(|r, c| ((r * 7 + c * 3) as f64 * 0.37).sin() + (r == c) as u8 as f64);
+        let xm = x.motion_matrix();
+        let dense = xm.transpose() * i * xm;
+        let d = (x.transpose_apply_inertia(&i) - dense).amax();
+        assert!(d <= 1e-14 * dense.amax(), "{d}");
     }
 
     #[test]

@@ -7,6 +7,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 
 use super::rigid_body_model::RigidBodyModel;
 use super::spatial_algebra::{Force, Motion, SpatialInertia, SpatialTransform};
+use crate::spatial::model::Transform;
 
 /// Per-body and per-DOF scratch (module docs). Body `0` is the vehicle.
 #[derive(Debug, Clone)]
@@ -14,6 +15,13 @@ pub struct Workspace {
     /// `X_i`: Plucker transform from body `parent(i)` to body `i` (entry 0
     /// unused).
     pub(crate) xup: Vec<SpatialTransform>,
+    /// Each joint's placement `parent -> child` at `placed_q`, of which
+    /// `xup` holds the spatial transform.
+    pub(crate) placement: Vec<Transform>,
+    /// The joint positions of `placement` and `xup` (bit for bit; NaN:
+    /// none): the joint transforms depend on `q` alone, and an integrator's
+    /// stages often revisit the same `q` (prescribed joints).
+    pub(crate) placed_q: Vec<f64>,
     /// Rotation body `i` -> `{n}`.
     pub(crate) rot: Vec<Matrix3<f64>>,
     /// Origin of body `i` in `{n}` (m).
@@ -68,6 +76,8 @@ impl Workspace {
         }
         Workspace {
             xup: vec![SpatialTransform::identity(); nb],
+            placement: vec![Transform::identity(); nb],
+            placed_q: vec![f64::NAN; model.n_joints()],
             rot: vec![Matrix3::identity(); nb],
             pos: vec![Vector3::zeros(); nb],
             grav: vec![Vector3::zeros(); nb],

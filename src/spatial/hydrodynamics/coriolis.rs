@@ -39,7 +39,12 @@ pub fn added_mass_coriolis(m_a: &Matrix6<f64>, nu_r: &Vector6<f64>) -> Matrix6<f
 /// `C(nu) nu` without forming `C`: Kirchhoff's `[nu2 x p1; nu1 x p1 + nu2 x p2]`
 /// with `p = M nu` (`M` symmetrised), the force form of [`m2c`].
 pub fn kirchhoff_force(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
-    let p = (m + m.transpose()) * 0.5 * nu;
+    momentum_kirchhoff_force(&((m + m.transpose()) * 0.5 * nu), nu)
+}
+
+/// [`kirchhoff_force`] from the momentum `p = M nu` (N s, N m s) of a
+/// symmetric `M`, for a caller that holds `M` symmetrised already.
+pub fn momentum_kirchhoff_force(p: &Vector6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     let p1: Vector3<f64> = p.fixed_rows::<3>(0).into_owned();
     let p2: Vector3<f64> = p.fixed_rows::<3>(3).into_owned();
     let nu1: Vector3<f64> = nu.fixed_rows::<3>(0).into_owned();

@@ -32,7 +32,8 @@
 //! friction). Force and moment about the body origin:
 //! `[int f_n ds + F_a; int p(s) x f_n ds + c x F_a]`. The integral is split
 //! where `|v_n|` is smallest (at a zero of `v_n` the integrand has a kink)
-//! and each piece is integrated by 8-point Gauss-Legendre: exact when `v_n`
+//! and each piece is integrated by 8-point Gauss-Legendre (the moment as
+//! `c x int f_n ds + a x int s f_n ds`, two force integrals): exact when `v_n`
 //! vanishes on the cylinder or is parallel to a fixed direction (the
 //! integrands are then polynomials of degree <= 4), and converging
 //! exponentially otherwise (`|v_n|` is then analytic on each piece). The
@@ -63,15 +64,29 @@ const GL_W: [f64; 4] = [
     0.101_228_536_290_376_3,
 ];
 
-/// `sum_k w_k f(s_k)` approximating `int_lo^hi f(s) ds` (8-point rule).
-fn gauss8(lo: f64, hi: f64, mut f: impl FnMut(f64) -> Vector6<f64>) -> Vector6<f64> {
+/// `(int f ds, int s f ds)` over `[lo, hi]` by the 8-point rule, for the
+/// strip force per unit length `f(s) = (d_l + d_q |v_n(s)|) v_n(s)`,
+/// `v_n(s) = n0 + s n1` (module docs): the moment about the body origin is
+/// `int p(s) x f ds = c x int f ds + a x int s f ds`.
+fn strip_integrals(
+    n0: &Vector3<f64>,
+    n1: &Vector3<f64>,
+    (d_l, d_q): (f64, f64),
+    lo: f64,
+    hi: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
     let h = 0.5 * (hi - lo);
     let m = 0.5 * (hi + lo);
-    let mut acc = Vector6::zeros();
+    let (mut f0, mut f1) = (Vector3::zeros(), Vector3::zeros());
     for (x, w) in GL_X.iter().zip(&GL_W) {
-        acc += (f(m - h * x) + f(m + h * x)) * (w * h);
+        for s in [m - h * x, m + h * x] {
+            let vn = n0 + n1 * s;
+            let f = vn * ((w * h) * (d_l + d_q * vn.norm()));
+            f0 += f;
+            f1 += f * s;
+        }
     }
-    acc
+    (f0, f1)
 }
 
 /// Where a cylinder sits in its body's frame (module docs).
@@ -258,28 +273,24 @@ impl Cylinder {
         let n0 = vc - a * ua;
         let n1 = w.cross(&a);
         let half = 0.5 * length;
-        let strip = |s: f64| {
-            let vn = n0 + n1 * s;
-            let f = vn * (self.normal_linear + self.normal_quadratic * vn.norm());
-            let m = (c + a * s).cross(&f);
-            Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
-        };
         let n1n = n1.norm_squared();
         let split = if n1n > 0.0 {
             (-n0.dot(&n1) / n1n).clamp(-half, half)
         } else {
             -half
         };
-        let mut out = Vector6::zeros();
-        if split > -half {
-            out += gauss8(-half, split, strip);
+        let coef = (self.normal_linear, self.normal_quadratic);
+        let (mut f0, mut f1) = (Vector3::zeros(), Vector3::zeros());
+        for (lo, hi) in [(-half, split), (split, half)] {
+            if lo < hi {
+                let (g0, g1) = strip_integrals(&n0, &n1, coef, lo, hi);
+                f0 += g0;
+                f1 += g1;
+            }
         }
-        if split < half {
-            out += gauss8(split, half, strip);
-        }
-        let fa = a * (self.axial_quadratic * ua.abs() * ua);
-        let ma = c.cross(&fa);
-        out + Vector6::new(fa.x, fa.y, fa.z, ma.x, ma.y, ma.z)
+        let f = f0 + a * (self.axial_quadratic * ua.abs() * ua);
+        let m = c.cross(&f) + a.cross(&f1);
+        Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
     }
 
     /// The buoyancy in the left-hand-side form of Fossen's `g(eta)` (module
@@ -348,6 +359,55 @@ mod tests {
             let eig = added.symmetric_eigenvalues();
             assert!(eig.min() >= -1e-12, "{eig}");
         }
+    }
+
+    /// The strip rule as one 6-vector per strip, the moment `p(s) x f(s)`
+    /// taken strip by strip (the same 8-point rule on the same pieces).
+    fn drag_strip_by_strip(cyl: &Cylinder, nu: &Vector6<f64>) -> Vector6<f64> {
+        let g = cyl.geometry;
+        let (c, a) = (g.center, g.axis);
+        let v: Vector3<f64> = nu.fixed_rows::<3>(0).into_owned();
+        let w: Vector3<f64> = nu.fixed_rows::<3>(3).into_owned();
+        let vc = v + w.cross(&c);
+        let ua = a.dot(&vc);
+        let (n0, n1) = (vc - a * ua, w.cross(&a));
+        let half = 0.5 * g.length;
+        let split = if n1.norm_squared() > 0.0 {
+            (-n0.dot(&n1) / n1.norm_squared()).clamp(-half, half)
+        } else {
+            -half
+        };
+        let mut out = Vector6::zeros();
+        for (lo, hi) in [(-half, split), (split, half)] {
+            let (h, m) = (0.5 * (hi - lo), 0.5 * (hi + lo));
+            for (x, wt) in GL_X.iter().zip(&GL_W) {
+                for s in [m - h * x, m + h * x] {
+                    let vn = n0 + n1 * s;
+                    let f = vn * (cyl.normal_linear + cyl.normal_quadratic * vn.norm());
+                    let mo = (c + a * s).cross(&f);
+                    out += Vector6::new(f.x, f.y, f.z, mo.x, mo.y, mo.z) * (wt * h);
+                }
+            }
+        }
+        let fa = a * (cyl.axial_quadratic * ua.abs() * ua);
+        let ma = c.cross(&fa);
+        out + Vector6::new(fa.x, fa.y, fa.z, ma.x, ma.y, ma.z)
+    }
+
+    #[test]
+    fn moment_from_two_force_integrals_is_the_strip_by_strip_rule() {
+        // c x int f + a x int s f regroups the strips' moments exactly; the
+        // two agree to rounding (measured: 5.1e-16 of the largest entry).
+        let mut rng = Rng::new(44);
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            let cyl = cylinder(&mut rng);
+            let nu = rng.vec6(2.0);
+            let want = drag_strip_by_strip(&cyl, &nu);
+            let d = (cyl.drag(&nu) - want).amax() / want.amax().max(1e-300);
+            worst = worst.max(d);
+        }
+        assert!(worst <= 1e-14, "{worst}");
     }
 
     #[test]

@@ -27,7 +27,8 @@
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::error::{check_len, Error, Result};
-use crate::spatial::hydrodynamics::{m2c, Cylinder, OceanCurrent, Restoring, VehicleHydrodynamics};
+use crate::spatial::hydrodynamics::coriolis::momentum_kirchhoff_force;
+use crate::spatial::hydrodynamics::{Cylinder, OceanCurrent, Restoring, VehicleHydrodynamics};
 use crate::spatial::model::SpatialModel;
 
 /// Who applies the bodies' weight (module docs).
@@ -131,18 +132,18 @@ impl HydroLoads {
             cog,
             *r.cob(),
         )?);
+        // Symmetrised once, so that `C_A(nu) nu` can be taken from the
+        // momentum `M_A nu` ([`momentum_kirchhoff_force`]).
+        let sym = |m: Matrix6<f64>| (m + m.transpose()) * 0.5;
         let mut inertias = Vec::with_capacity(links.len() + 1);
-        inertias.push(
-            vehicle_cylinders
-                .iter()
-                .fold(*vehicle.added_inertia(), |m, c| m + c.added_inertia()),
-        );
+        inertias.push(sym(vehicle_cylinders
+            .iter()
+            .fold(*vehicle.added_inertia(), |m, c| m + c.added_inertia())));
         for l in &links {
-            inertias.push(
-                l.cylinders
-                    .iter()
-                    .fold(Matrix6::zeros(), |m, c| m + c.added_inertia()),
-            );
+            inertias.push(sym(l
+                .cylinders
+                .iter()
+                .fold(Matrix6::zeros(), |m, c| m + c.added_inertia())));
         }
         Ok(HydroLoads {
             vehicle,
@@ -176,8 +177,8 @@ impl HydroLoads {
         self.current = current;
     }
 
-    /// The extra inertia of each body (constant; body frame, about its
-    /// origin, linear first).
+    /// The extra inertia of each body (constant, symmetric; body frame,
+    /// about its origin, linear first).
     pub fn added_inertias(&self) -> &[Matrix6<f64>] {
         &self.inertias
     }
@@ -199,6 +200,35 @@ impl HydroLoads {
         t: f64,
         states: &[BodyState],
     ) -> Result<&'w [Vector6<f64>]> {
+        self.wrenches(ws, t, states, false)
+    }
+
+    /// [`HydroLoads::evaluate`] plus `C_A,b(nu_b) nu_b` on every body: the
+    /// fluid wrench for a rigid-body engine that carries each body's added
+    /// inertia `M_A,b` in its inertia, whose velocity product then holds
+    /// `C_A,b(nu_b) nu_b` already (Kirchhoff's form, Fossen 2021,
+    /// Eqs. 6.43-6.44). The two Coriolis terms are taken together,
+    /// `C_A(nu_b) nu_b - C_A(nu_r,b) nu_r,b`, which vanishes in still water
+    /// (`nu_r,b = nu_b`) and is then not computed.
+    pub fn evaluate_for_engine<'w>(
+        &self,
+        ws: &'w mut HydroWorkspace,
+        t: f64,
+        states: &[BodyState],
+    ) -> Result<&'w [Vector6<f64>]> {
+        self.wrenches(ws, t, states, true)
+    }
+
+    /// [`HydroLoads::evaluate`] (`engine_kirchhoff` false) or
+    /// [`HydroLoads::evaluate_for_engine`] (true). The current and its rate
+    /// are read once for all bodies.
+    fn wrenches<'w>(
+        &self,
+        ws: &'w mut HydroWorkspace,
+        t: f64,
+        states: &[BodyState],
+        engine_kirchhoff: bool,
+    ) -> Result<&'w [Vector6<f64>]> {
         check_len("body states", self.n_bodies(), states.len())?;
         check_len("hydrodynamic workspace", self.n_bodies(), ws.wrenches.len())?;
         for s in states {
@@ -207,6 +237,8 @@ impl HydroLoads {
                 return Err(Error::NonFinite { what: "body state" });
             }
         }
+        let (v_c, v_c_rate) = (self.current.velocity(t)?, self.current.rate(t)?);
+        let still = v_c == Vector3::zeros() && v_c_rate == Vector3::zeros();
         for (b, s) in states.iter().enumerate() {
             let (cylinders, extra) = if b == 0 {
                 (&self.vehicle_cylinders[..], None)
@@ -216,11 +248,31 @@ impl HydroLoads {
                     self.link_weights[b - 1].as_ref(),
                 )
             };
-            let nu_r = self.current.relative_twist(&s.twist, &s.rotation, t)?;
-            let omega = Vector3::new(s.twist[3], s.twist[4], s.twist[5]);
-            let nu_c_rate = self.current.body_twist_rate(&s.rotation, &omega, t)?;
             let m_a = &self.inertias[b];
-            let mut lhs = m2c(m_a, &nu_r) * nu_r;
+            // nu_r = nu - [R^T v_c; 0], nu_c' = [R^T v_c' - w x R^T v_c; 0]
+            // (the current's terms, [`OceanCurrent::relative_twist`] and
+            // [`OceanCurrent::body_twist_rate`]).
+            let (nu_r, nu_c_rate) = if still {
+                (s.twist, None)
+            } else {
+                let rt = s.rotation.transpose();
+                let vb = rt * v_c;
+                let omega = Vector3::new(s.twist[3], s.twist[4], s.twist[5]);
+                let a = rt * v_c_rate - omega.cross(&vb);
+                let nu_c = Vector6::new(vb.x, vb.y, vb.z, 0.0, 0.0, 0.0);
+                (
+                    s.twist - nu_c,
+                    Some(Vector6::new(a.x, a.y, a.z, 0.0, 0.0, 0.0)),
+                )
+            };
+            let mut lhs = match (engine_kirchhoff, still) {
+                (true, true) => Vector6::zeros(),
+                (true, false) => {
+                    momentum_kirchhoff_force(&(m_a * nu_r), &nu_r)
+                        - momentum_kirchhoff_force(&(m_a * s.twist), &s.twist)
+                }
+                (false, _) => momentum_kirchhoff_force(&(m_a * nu_r), &nu_r),
+            };
             for c in cylinders {
                 lhs += c.drag(&nu_r) + c.buoyancy(&s.rotation);
             }
@@ -231,7 +283,10 @@ impl HydroLoads {
             if let Some(w) = extra {
                 lhs += w.vector(&s.rotation);
             }
-            ws.wrenches[b] = m_a * nu_c_rate - lhs;
+            ws.wrenches[b] = match nu_c_rate {
+                Some(rate) => m_a * rate - lhs,
+                None => -lhs,
+            };
         }
         Ok(&ws.wrenches)
     }
