@@ -30,7 +30,8 @@
 //!   Ch. 6 in the relative velocity of Ch. 8), and the same on every link.
 //! * Gravity exactly once: the engine applies the weight of every body
 //!   (`g` = the parameter file's gravity, down in NED), the fluid wrenches
-//!   carry buoyancy only ([`Weight::LeftToEngine`]).
+//!   carry buoyancy only
+//!   ([`crate::spatial::hydrodynamics::Weight::LeftToEngine`]).
 //!
 //! # Integration
 //! The plant is a [`SystemDynamics`] (the model with its added inertias,

@@ -513,3 +513,71 @@ impl SystemDynamics {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::ArmSpec;
+    use nalgebra::UnitQuaternion;
+
+    fn reference() -> SystemDynamics {
+        let root = env!("CARGO_MANIFEST_DIR");
+        let model = SpatialModel::from_urdf_file(
+            format!("{root}/robots/bluerov2_heavy_alpha5.urdf"),
+            &ArmSpec::new("tool"),
+        )
+        .unwrap();
+        let hydro =
+            HydroParams::from_file(format!("{root}/robots/bluerov2_heavy_alpha5.hydro.xml"))
+                .unwrap();
+        SystemDynamics::new(&model, Some(&hydro), OceanCurrent::default()).unwrap()
+    }
+
+    fn bits(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    #[test]
+    fn kept_factor_and_joint_transforms_give_the_fresh_slope_bit_for_bit() {
+        // The hybrid slope at (pose, q, v) from a system that met q before
+        // (kept M_bb factor and joint transforms) or another q just before
+        // (recomputed) is the slope of a system that never ran.
+        let mut kept = reference();
+        let tau = [3.0, -1.0, 2.0, 0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 0.0];
+        let qdd = [0.4, -0.3, 0.2, 0.5];
+        let q1 = [3.0, 1.4, 1.6, 2.9];
+        let q2 = [2.8, 1.1, 1.9, 3.1];
+        let pose = |k: f64| {
+            VehiclePose::new(
+                Vector3::new(0.1 * k, -0.2, 0.3),
+                UnitQuaternion::from_euler_angles(0.1 * k, -0.2, 0.3 * k),
+            )
+        };
+        let v = |k: f64| {
+            [
+                0.1 * k,
+                -0.05,
+                0.02,
+                0.03 * k,
+                -0.01,
+                0.02,
+                0.3,
+                -0.2,
+                k,
+                0.1,
+            ]
+        };
+        let mut out = [0.0; 10];
+        let mut want = [0.0; 10];
+        for (k, q) in [(1.0, q1), (2.0, q1), (3.0, q2), (4.0, q2), (5.0, q1)] {
+            let p = kept
+                .stage_rates(0.0, &pose(k), &q, &v(k), &tau, Some(&qdd), &mut out)
+                .unwrap();
+            let fresh = reference()
+                .stage_rates(0.0, &pose(k), &q, &v(k), &tau, Some(&qdd), &mut want)
+                .unwrap();
+            assert_eq!(bits(&out), bits(&want), "stage {k}");
+            assert_eq!(p.to_bits(), fresh.to_bits(), "fluid power at stage {k}");
+        }
+    }
+}
