@@ -20,13 +20,15 @@
 //!   `f_b = w_b + C_A,b(nu_b) nu_b` with `w_b` the wrench of
 //!   [`crate::spatial::hydrodynamics::HydroLoads::evaluate`] (buoyancy,
 //!   damping `D(nu_r) nu_r`, `-C_A(nu_r) nu_r` and `M_A nu_c'` in the
-//!   current). The engine's velocity product on `I_RB + M_A` already holds
+//!   current), both from
+//!   [`crate::spatial::hydrodynamics::HydroLoads::evaluate_for_engine`].
+//!   The engine's velocity product on `I_RB + M_A` already holds
 //!   `C_A(nu_b) nu_b` (Kirchhoff's form, Fossen 2021, Eqs. 6.43-6.44), which
 //!   `f_b` cancels, so the vehicle obeys Fossen's
 //!   `(M_RB + M_A) nu' + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta)
 //!   = tau + M_A nu_c'` (Fossen 2021, Ch. 6 with Ch. 8's relative velocity),
-//!   and every link the same from its cylinders; the plant's split, so the
-//!   two agree exactly.
+//!   and every link the same from its cylinders; the plant steps this same
+//!   system.
 //! * Inverse dynamics `tau = M v' + n` (RNEA with the fluid wrenches of the
 //!   state), forward dynamics `v' = M^-1 (tau - n)` by the articulated-body
 //!   algorithm, O(l) (Featherstone 2008, Table 7.1).
@@ -49,13 +51,15 @@
 //! value the computation makes non-finite from finite inputs is
 //! [`Error::Numerical`]. After [`SystemDynamics::new`] no call allocates.
 
-use nalgebra::{DMatrix, Quaternion, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, Quaternion, Vector3, Vector6, U6};
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::spatial::dynamics::body_motion::{aba_at_body_motion, update_body_motion};
+use crate::spatial::dynamics::hybrid::{base_inertia_factor, hybrid_base_acceleration_factored};
 use crate::spatial::dynamics::integrator::Rk4;
-use crate::spatial::dynamics::{crba, kinetic_energy, rnea, Force, RigidBodyModel, Workspace};
-use crate::spatial::hydrodynamics::coriolis::kirchhoff_force;
+use crate::spatial::dynamics::{
+    crba, kinetic_energy, potential_energy, rnea, Force, RigidBodyModel, Workspace,
+};
 use crate::spatial::hydrodynamics::{
     BodyState, HydroLoads, HydroParams, HydroWorkspace, OceanCurrent, Weight,
 };
@@ -73,6 +77,13 @@ struct Engine {
     hws: Option<HydroWorkspace>,
     bodies: Vec<BodyState>,
     f_ext: Vec<Force>,
+    /// The factor of the composite inertia `M_bb(q)` of the hybrid dynamics
+    /// and the joint positions it was computed at (bit for bit; NaN: none).
+    /// RK4's second and third stages share their time, and its last stage
+    /// is the next step's first, so under prescribed joints every other
+    /// stage finds the joints where the factor was computed.
+    base_inertia: Option<Cholesky<f64, U6>>,
+    base_inertia_q: Vec<f64>,
 }
 
 /// The spatial system's dynamics at any state (module docs).
@@ -139,21 +150,29 @@ impl Engine {
             return Ok(());
         };
         for (b, st) in self.bodies.iter_mut().enumerate() {
+            // Non-finite states are refused by the evaluation.
             if let (Some((r, _)), Some(tw)) = (self.ws.body_pose(b), self.ws.body_velocity(b)) {
-                if !(r.iter().chain(tw.iter()).all(|x| x.is_finite())) {
-                    return Err(Error::NonFinite { what: "body state" });
-                }
                 *st = BodyState {
                     rotation: r,
                     twist: tw,
                 };
             }
         }
-        let w = h.evaluate(hws, t, &self.bodies)?;
-        for (b, f) in self.f_ext.iter_mut().enumerate() {
-            *f = w[b] + kirchhoff_force(&h.added_inertias()[b], &self.bodies[b].twist);
-        }
+        let w = h.evaluate_for_engine(hws, t, &self.bodies)?;
+        self.f_ext.copy_from_slice(w);
         Ok(())
+    }
+
+    /// The power of the fluid wrenches of the last
+    /// [`Engine::fluid_wrenches_at`], `sum_b nu_b . f_b` (W; zero in vacuum).
+    fn fluid_power(&self) -> f64 {
+        if self.hydro.is_none() {
+            return 0.0;
+        }
+        self.bodies
+            .iter()
+            .zip(&self.f_ext)
+            .fold(0.0, |w, (st, f)| w + st.twist.dot(f))
     }
 
     /// `v'` at `(pose, q, v)` under `tau` and the fluid (ABA), in the
@@ -228,6 +247,8 @@ impl SystemDynamics {
                 nb
             ],
             f_ext: vec![Force::zeros(); nb],
+            base_inertia: None,
+            base_inertia_q: vec![f64::NAN; l],
             model,
             hydro: loads,
         };
@@ -236,7 +257,7 @@ impl SystemDynamics {
             zero: vec![0.0; nv],
             tau: vec![0.0; nv],
             thrust: vec![0.0; thrusters.as_ref().map_or(0, Thrusters::len)],
-            rk4: Rk4::new(l, nv),
+            rk4: Rk4::new(l, nv, 0),
             thrusters,
         })
     }
@@ -351,6 +372,14 @@ impl SystemDynamics {
         kinetic_energy(&e.model, &mut e.ws, pose, q, v).map_err(overflow)
     }
 
+    /// Potential energy of gravity `V` (J) at `(pose, q)`
+    /// ([`crate::spatial::dynamics::potential_energy()`]).
+    pub fn potential_energy(&mut self, pose: &VehiclePose, q: &[f64]) -> Result<f64> {
+        self.check_configuration(pose, q)?;
+        let e = &mut self.engine;
+        potential_energy(&e.model, &mut e.ws, pose, q).map_err(overflow)
+    }
+
     /// `T f` of the thrusts `thrust` clamped to the limits, added to
     /// `self.tau[..6]`.
     fn add_thrust(&mut self, thrust: &[f64]) -> Result<()> {
@@ -400,8 +429,9 @@ impl SystemDynamics {
         let (engine, tau) = (&mut self.engine, &self.tau);
         let next = self
             .rk4
-            .step(pose, q, v, dt, |h, pose, q, v, vdot| {
-                vdot.copy_from_slice(engine.forward(t + h, pose, q, v, tau)?);
+            .step(pose, q, v, &[], dt, |st| {
+                st.vdot
+                    .copy_from_slice(engine.forward(t + st.h, st.pose, st.q, st.v, tau)?);
                 Ok(())
             })
             .map_err(overflow)?;
@@ -418,5 +448,136 @@ impl SystemDynamics {
         v.copy_from_slice(self.rk4.v());
         *pose = next;
         Ok(())
+    }
+
+    /// The slope of one integrator stage of a driven plant at time `t`
+    /// (s): the fluid wrenches at `(pose, q, v)`, then `v'` into `vdot`,
+    /// by the articulated-body algorithm under `tau` (`6 + l`) when
+    /// `prescribed` is `None`, or with the joint accelerations `q''` of
+    /// `prescribed` imposed by the hybrid dynamics
+    /// ([`crate::spatial::dynamics::hybrid::hybrid_base_acceleration`]:
+    /// only the base rows `tau[..6]` act,
+    /// `vdot[6..] = q''`). Returns the power of the fluid wrenches
+    /// `sum_b nu_b . f_b` (W). The factor of `M_bb(q)` is kept while the
+    /// prescribed `q` repeats. Lengths are the caller's (the plant's
+    /// buffers, sized at construction); values are checked by the passes.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn stage_rates(
+        &mut self,
+        t: f64,
+        pose: &VehiclePose,
+        q: &[f64],
+        v: &[f64],
+        tau: &[f64],
+        prescribed: Option<&[f64]>,
+        vdot: &mut [f64],
+    ) -> Result<f64> {
+        let e = &mut self.engine;
+        match prescribed {
+            Some(qdd) => {
+                e.fluid_wrenches_at(t, pose, q, v)?;
+                let same_q = e
+                    .base_inertia_q
+                    .iter()
+                    .zip(q)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                let m_bb = match (&e.base_inertia, same_q) {
+                    (Some(m), true) => m,
+                    _ => {
+                        let m = base_inertia_factor(&e.model, &mut e.ws)?;
+                        e.base_inertia_q.copy_from_slice(q);
+                        e.base_inertia.insert(m)
+                    }
+                };
+                let tau_b = Vector6::from_column_slice(&tau[..6]);
+                vdot[6..].copy_from_slice(qdd);
+                let a = hybrid_base_acceleration_factored(
+                    &e.model,
+                    &mut e.ws,
+                    &tau_b,
+                    vdot,
+                    Some(&e.f_ext),
+                    m_bb,
+                )?;
+                vdot[..6].copy_from_slice(a.as_slice());
+            }
+            None => vdot.copy_from_slice(e.forward(t, pose, q, v, tau)?),
+        }
+        Ok(e.fluid_power())
+    }
+
+    /// Replace the ocean current of the fluid loads (no effect in vacuum).
+    pub(crate) fn set_current(&mut self, current: OceanCurrent) {
+        if let Some(h) = &mut self.engine.hydro {
+            h.set_current(current);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::ArmSpec;
+    use nalgebra::UnitQuaternion;
+
+    fn reference() -> SystemDynamics {
+        let root = env!("CARGO_MANIFEST_DIR");
+        let model = SpatialModel::from_urdf_file(
+            format!("{root}/robots/bluerov2_heavy_alpha5.urdf"),
+            &ArmSpec::new("tool"),
+        )
+        .unwrap();
+        let hydro =
+            HydroParams::from_file(format!("{root}/robots/bluerov2_heavy_alpha5.hydro.xml"))
+                .unwrap();
+        SystemDynamics::new(&model, Some(&hydro), OceanCurrent::default()).unwrap()
+    }
+
+    fn bits(x: &[f64]) -> Vec<u64> {
+        x.iter().map(|v| v.to_bits()).collect()
+    }
+
+    #[test]
+    fn kept_factor_and_joint_transforms_give_the_fresh_slope_bit_for_bit() {
+        // The hybrid slope at (pose, q, v) from a system that met q before
+        // (kept M_bb factor and joint transforms) or another q just before
+        // (recomputed) is the slope of a system that never ran.
+        let mut kept = reference();
+        let tau = [3.0, -1.0, 2.0, 0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 0.0];
+        let qdd = [0.4, -0.3, 0.2, 0.5];
+        let q1 = [3.0, 1.4, 1.6, 2.9];
+        let q2 = [2.8, 1.1, 1.9, 3.1];
+        let pose = |k: f64| {
+            VehiclePose::new(
+                Vector3::new(0.1 * k, -0.2, 0.3),
+                UnitQuaternion::from_euler_angles(0.1 * k, -0.2, 0.3 * k),
+            )
+        };
+        let v = |k: f64| {
+            [
+                0.1 * k,
+                -0.05,
+                0.02,
+                0.03 * k,
+                -0.01,
+                0.02,
+                0.3,
+                -0.2,
+                k,
+                0.1,
+            ]
+        };
+        let mut out = [0.0; 10];
+        let mut want = [0.0; 10];
+        for (k, q) in [(1.0, q1), (2.0, q1), (3.0, q2), (4.0, q2), (5.0, q1)] {
+            let p = kept
+                .stage_rates(0.0, &pose(k), &q, &v(k), &tau, Some(&qdd), &mut out)
+                .unwrap();
+            let fresh = reference()
+                .stage_rates(0.0, &pose(k), &q, &v(k), &tau, Some(&qdd), &mut want)
+                .unwrap();
+            assert_eq!(bits(&out), bits(&want), "stage {k}");
+            assert_eq!(p.to_bits(), fresh.to_bits(), "fluid power at stage {k}");
+        }
     }
 }
