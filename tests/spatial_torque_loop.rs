@@ -24,7 +24,7 @@ mod fmu_states;
 use std::path::Path;
 
 use component_host::{wire, Component};
-use urvm::control_loop::{Integrator, ReferenceGenerator};
+use urvm::control_loop::Integrator;
 use urvm::fmi::functions::{fmi2DoStep, fmi2SetReal, fmi2SetString};
 use urvm::fmi::model::ModelDefinition;
 use urvm::fmi::types::fmi2True;
@@ -120,7 +120,8 @@ fn monolithic(c_def: &SpatialTorqueControllerDefinition) -> Vec<Vec<f64>> {
     let hydro = HydroParams::from_file(robots().join("bluerov2_heavy_alpha5.hydro.xml")).unwrap();
     let resolver = Resolver::new(model.clone(), spatial_defaults(&model, Scheme::DEFAULT)).unwrap();
     let mut ctl = SpatialController::new(
-        ReferenceGenerator::new(resolver, Integrator::Rk4),
+        resolver,
+        Integrator::Rk4,
         &hydro,
         SpatialControllerConfig {
             controller: ComputedTorqueConfig::default(),

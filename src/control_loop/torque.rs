@@ -295,6 +295,11 @@ where
         self.reference.resolver_mut()
     }
 
+    /// The reference generator (the resolver and the integrated `x_d`).
+    pub fn generator(&self) -> &ReferenceGenerator<M> {
+        &self.reference
+    }
+
     /// The control law.
     pub fn controller(&self) -> &L {
         &self.law
@@ -369,6 +374,11 @@ where
         &self.cur.info.diagnostics
     }
 
+    /// The resolver's step information of the last tick (or step).
+    pub fn last_step(&self) -> &StepInfo<M::Reference> {
+        &self.cur.info
+    }
+
     /// The command of the last tick (or the end-effector reference at the
     /// start of the last step).
     pub fn command(&self) -> &M::Reference {
@@ -403,11 +413,27 @@ where
         h: f64,
         reset_reference: bool,
     ) -> Result<Tick<L::Saturation>> {
-        check_len("qd", self.dims.n_velocity, qd.len())?;
-        check_finite("qd", qd)?;
         M::check_reference(command)?;
         let cmd = *command;
-        self.prepare(q, StepTimes::single(t, h), reset_reference, |_| cmd)?;
+        self.tick_sampled(t, q, qd, h, reset_reference, |_| cmd)
+    }
+
+    /// [`TorqueControlLoop::tick_at`] with the pilot's command sampled by
+    /// `reference(s)` at the integrator's stage times `s` in `[t, t + h]`
+    /// (a command known over the tick, e.g. a planned trajectory), instead
+    /// of held.
+    pub fn tick_sampled<F: FnMut(f64) -> M::Reference>(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        h: f64,
+        reset_reference: bool,
+        reference: F,
+    ) -> Result<Tick<L::Saturation>> {
+        check_len("qd", self.dims.n_velocity, qd.len())?;
+        check_finite("qd", qd)?;
+        self.prepare(q, StepTimes::single(t, h), reset_reference, reference)?;
         if let Err(e) = self.control_at_tick(t, q, qd) {
             self.reference.rollback();
             return Err(e);
@@ -595,6 +621,13 @@ where
         check_len("memory buffer", self.memory_len(), buf.len())?;
         // Pass 1: check everything.
         let parsed = torque_memory::parse::<M, L::Saturation>(buf, &self.dims)?;
+        let model = self.resolver().model();
+        if parsed.scalars.primed {
+            model.check_state(parsed.state)?;
+        }
+        if let Some(s) = parsed.scalars.memory.prev_pose.as_ref() {
+            model.check_station(s)?;
+        }
         // Pass 2: apply.
         for (v, saved) in self.cur.vectors_mut().into_iter().zip(parsed.frame) {
             v.copy_from_slice(saved);

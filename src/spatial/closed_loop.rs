@@ -238,9 +238,9 @@ impl SpatialClosedLoop {
         };
         case.validate()?;
         let model = case.model.clone();
-        let reference = ReferenceGenerator::new(case.resolver()?, case.integrator);
         let controller = SpatialController::new(
-            reference,
+            case.resolver()?,
+            case.integrator,
             hydro,
             SpatialControllerConfig {
                 controller,

@@ -70,6 +70,7 @@ use crate::spatial::hydrodynamics::{
     AddedMass, BodyState, Damping, HydroLoads, HydroParams, HydroWorkspace, OceanCurrent,
     VehicleHydrodynamics, Weight,
 };
+use crate::spatial::dofs::VehicleDofs;
 use crate::spatial::model::SpatialModel;
 use crate::spatial::orientation::orientation_error;
 use crate::spatial::pose::VehiclePose;
@@ -276,6 +277,9 @@ pub struct SpatialComputedTorque {
     hydro: Option<(HydroLoads, HydroWorkspace)>,
     allocator: Option<(Allocator, AllocationWorkspace)>,
     method: AllocationMethod,
+    /// The vehicle components the resolver commands (for the reference's
+    /// embedding into the body twist).
+    dofs: VehicleDofs,
     effort: Vec<f64>,
     clip_joints: bool,
     kp: Vec<f64>,
@@ -345,6 +349,7 @@ impl SpatialComputedTorque {
             hydro,
             allocator,
             method: allocation,
+            dofs: spatial.dofs(),
             effort: spatial.joints().iter().map(|j| j.limits.effort).collect(),
             clip_joints,
             kp,
@@ -359,6 +364,11 @@ impl SpatialComputedTorque {
             f_ext: vec![Force::zeros(); nb],
             command,
         })
+    }
+
+    /// The vehicle components of `nu` the resolver commands (the model's).
+    pub fn dofs(&self) -> VehicleDofs {
+        self.dofs
     }
 
     /// The controller's rigid-body model (masses scaled, added inertias set).

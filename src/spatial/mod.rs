@@ -55,6 +55,7 @@ pub mod allocation;
 pub mod case_study;
 pub mod closed_loop;
 pub mod control;
+pub mod control_loop;
 pub mod controller;
 pub mod cubic_spline;
 pub mod dofs;

@@ -80,6 +80,20 @@ impl VehiclePose {
         ))
     }
 
+    /// The pose of a measured configuration's `x[..7]` (position in `{n}`,
+    /// m; quaternion `[w, i, j, k]`, not zero): the quaternion kept bit for
+    /// bit when it is unit to rounding (`|1 - |q|| <= 1e-9`, as the `eta` of
+    /// a pose is), normalised otherwise.
+    pub fn of_measured(x: &[f64]) -> Self {
+        let q = Quaternion::new(x[3], x[4], x[5], x[6]);
+        let orientation = if (q.norm() - 1.0).abs() <= UNIT_TOL {
+            UnitQuaternion::new_unchecked(q)
+        } else {
+            UnitQuaternion::from_quaternion(q)
+        };
+        VehiclePose::new(Vector3::new(x[0], x[1], x[2]), orientation)
+    }
+
     /// Normalise the quaternion `[eta e1 e2 e3]` of a measured attitude (or
     /// of a configuration's `x[3..7]`) in place, refusing a zero one as the
     /// invalid `what`.

@@ -3,7 +3,7 @@
 //! [`SpatialController`] once per step and keeps the tick's outputs (module
 //! docs of [`super`]).
 
-use crate::control_loop::{Integrator, ReferenceGenerator};
+use crate::control_loop::Integrator;
 use crate::error::Result;
 use crate::fmi::model::{put_f64, put_f64s, Model, StateReader};
 use crate::fmi::variables::Values;
@@ -51,7 +51,8 @@ pub(super) fn controller(
         ..ComputedTorqueConfig::default()
     };
     SpatialController::new(
-        ReferenceGenerator::new(resolver, Integrator::Rk4),
+        resolver,
+        Integrator::Rk4,
         hydro,
         SpatialControllerConfig {
             controller: config,
@@ -163,7 +164,6 @@ impl Model for SpatialTorqueControllerModel {
             return Ok(());
         }
         self.controller
-            .reference_mut()
             .resolver_mut()
             .set_params(&self.retuned)?;
         self.params.clone_from(&self.retuned);
