@@ -73,7 +73,7 @@ impl Dims {
     }
 
     fn diagnostics<M: CommandRecord>(&self) -> usize {
-        8 + M::END_EFFECTOR_LEN + self.task_rows + self.n_vehicle + 2 * usize::from(self.limits)
+        9 + M::END_EFFECTOR_LEN + self.task_rows + self.n_vehicle + 2 * usize::from(self.limits)
     }
 
     /// The latch's slot for a station error or target.
