@@ -63,6 +63,7 @@ use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 use crate::error::{check_finite, check_len, Error, Num, Result};
 use crate::spatial::allocation::{Allocation, AllocationMethod, AllocationWorkspace, Allocator};
+use crate::spatial::dofs::VehicleDofs;
 use crate::spatial::dynamics::body_motion::{rnea_at_body_motion, update_body_motion};
 use crate::spatial::dynamics::{Force, RigidBodyModel, Workspace};
 use crate::spatial::hydrodynamics::coriolis::kirchhoff_force;
@@ -70,7 +71,6 @@ use crate::spatial::hydrodynamics::{
     AddedMass, BodyState, Damping, HydroLoads, HydroParams, HydroWorkspace, OceanCurrent,
     VehicleHydrodynamics, Weight,
 };
-use crate::spatial::dofs::VehicleDofs;
 use crate::spatial::model::SpatialModel;
 use crate::spatial::orientation::orientation_error;
 use crate::spatial::pose::VehiclePose;

@@ -44,8 +44,9 @@
 //!
 //! # Saved states
 //! The time, the controller's memory
-//! ([`crate::spatial::controller::SpatialController::save_memory`]) and the
-//! last tick's outputs.
+//! ([`crate::spatial::controller::SpatialController::save_memory`], the
+//! core's torque-level layout of [`crate::control_loop::torque_memory`]) and
+//! the last tick's outputs.
 
 use std::ffi::CStr;
 

@@ -163,9 +163,7 @@ impl Model for SpatialTorqueControllerModel {
         if self.retuned == self.params {
             return Ok(());
         }
-        self.controller
-            .resolver_mut()
-            .set_params(&self.retuned)?;
+        self.controller.resolver_mut().set_params(&self.retuned)?;
         self.params.clone_from(&self.retuned);
         Ok(())
     }
