@@ -61,6 +61,13 @@ STATE = (
     + [f"arm.dq[{i}]" for i in range(1, JOINTS + 1)]
 )
 COMMAND = [f"thrust[{k}]" for k in range(1, THRUSTERS + 1)] + [f"arm.tau[{i}]" for i in range(1, JOINTS + 1)]
+# The allocation of the master comparison: the common scale, whose thrusts are a
+# continuous function of the wrench. The box optimum's least-weighted-norm
+# refinement can stop at a thruster's bound instead of the optimum: on this loop
+# a perturbation of 1e-13 between the two masters' plant states moves four
+# thrusts by 7.19 N along a redundant direction (same wrench; thrust norms^2
+# 1875 vs 1668), so it cannot serve a 1e-9 comparison until that is mended.
+CONTINUOUS = {"allocation": "common-scale"}
 # The pilot's command relative to the tool's start (m, NED).
 OFFSET = {"cmd.x": 0.15, "cmd.y": 0.1, "cmd.z": 0.1}
 
@@ -166,14 +173,14 @@ def test_libcosim_torque_loop_from_the_osp_file_equals_the_loop_by_hand(fmus, co
         STOP,
         {"plant": STATE + extra, "controller": COMMAND + diag},
         tmp_path / "osp",
-        initial={"controller": command},
+        initial={"controller": {**command, **CONTINUOUS}},
     )
     lp, lc = out["plant"], out["controller"]
     assert len(lp) == round(STOP / H)
     for a in (lp, lc):
         for n in a.dtype.names:
             assert np.all(np.isfinite(a[n])), n
-    mine = by_hand(command, tmp_path)
+    mine = by_hand({**command, **CONTINUOUS}, tmp_path)
     theirs = np.column_stack([lp[n] for n in STATE] + [lc[n] for n in COMMAND])
     diff = float(np.max(np.abs(mine - theirs)))
     print(f"\nmax |libcosim - by hand| over {len(lp)} steps of {H} s: {diff:.3g}")
