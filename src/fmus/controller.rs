@@ -35,7 +35,7 @@
 //!   `limits.*`, the geometry and the controller's model of the vehicle
 //!   `model.*` ([`super::dynamic_parameters`]), the trajectory.
 
-use super::resolver_block::{ResolverBlock, ResolverTexts};
+use super::resolver_block::{retune_resolver, ResolverBlock, ResolverTexts};
 use crate::control_loop::Integrator;
 use crate::error::Result;
 use crate::fmi::model::{put_f64, put_f64s, Model, ModelDefinition, ModelInfo, StateReader};
@@ -618,14 +618,13 @@ impl Model for ControllerModel {
     }
 
     fn retune(&mut self, values: &Values) -> Result<()> {
-        self.retuned.clone_from(&self.params);
-        read_resolver_params(&self.layout, values, &mut self.retuned);
-        if self.retuned == self.params {
-            return Ok(());
-        }
-        self.control.resolver_mut().set_params(&self.retuned)?;
-        self.params.clone_from(&self.retuned);
-        Ok(())
+        let (layout, control) = (&self.layout, &mut self.control);
+        retune_resolver(
+            &mut self.params,
+            &mut self.retuned,
+            |p| read_resolver_params(layout, values, p),
+            |p| control.resolver_mut().set_params(p),
+        )
     }
 
     fn write_outputs(&mut self, v: &mut Values) -> Result<()> {

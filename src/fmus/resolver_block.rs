@@ -110,3 +110,26 @@ impl ResolverBlock {
         p.rho_bar = v.get(self.rho_bar);
     }
 }
+
+/// Apply the gains a host retuned between steps: `read` fills `scratch`
+/// (first a copy of `params`) from the values; only when that differs from
+/// `params` is it handed to `apply` (the controller's resolver), and `params`
+/// follows it. A refusal by `apply` leaves `params` as it was.
+pub(crate) fn retune_resolver<S>(
+    params: &mut ResolverParams<S>,
+    scratch: &mut ResolverParams<S>,
+    read: impl FnOnce(&mut ResolverParams<S>),
+    apply: impl FnOnce(&ResolverParams<S>) -> crate::error::Result<()>,
+) -> crate::error::Result<()>
+where
+    ResolverParams<S>: Clone + PartialEq,
+{
+    scratch.clone_from(params);
+    read(scratch);
+    if scratch == params {
+        return Ok(());
+    }
+    apply(scratch)?;
+    params.clone_from(scratch);
+    Ok(())
+}

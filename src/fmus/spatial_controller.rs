@@ -42,7 +42,7 @@
 //!   thresholds tunable); defaults of [`crate::spatial::params`] (the spatial
 //!   case study's, for its 10 ms sample time).
 
-use super::resolver_block::ResolverBlock;
+use super::resolver_block::{retune_resolver, ResolverBlock};
 use super::spatial_variables::{
     joint_unit, pilot_command, push_measurement_and_command, push_resolver_block, NU_NAMES,
     POSE_NAMES,
@@ -494,14 +494,13 @@ impl Model for SpatialControllerModel {
     }
 
     fn retune(&mut self, values: &Values) -> Result<()> {
-        self.retuned.clone_from(&self.params);
-        self.layout.resolver.read_gains(values, &mut self.retuned);
-        if self.retuned == self.params {
-            return Ok(());
-        }
-        self.control.resolver_mut().set_params(&self.retuned)?;
-        self.params.clone_from(&self.retuned);
-        Ok(())
+        let (layout, control) = (&self.layout, &mut self.control);
+        retune_resolver(
+            &mut self.params,
+            &mut self.retuned,
+            |p| layout.resolver.read_gains(values, p),
+            |p| control.resolver_mut().set_params(p),
+        )
     }
 
     fn write_outputs(&mut self, v: &mut Values) -> Result<()> {

@@ -7,6 +7,7 @@ use crate::control_loop::Integrator;
 use crate::error::Result;
 use crate::fmi::model::{put_f64, put_f64s, Model, StateReader};
 use crate::fmi::variables::Values;
+use crate::fmus::resolver_block::retune_resolver;
 use crate::resolver::{Resolver, ResolverParams};
 use crate::spatial::control::{ComputedTorqueConfig, Gains, ModelScale};
 use crate::spatial::controller::{SpatialController, SpatialControllerConfig};
@@ -158,14 +159,13 @@ impl Model for SpatialTorqueControllerModel {
     }
 
     fn retune(&mut self, values: &Values) -> Result<()> {
-        self.retuned.clone_from(&self.params);
-        self.layout.resolver.read_gains(values, &mut self.retuned);
-        if self.retuned == self.params {
-            return Ok(());
-        }
-        self.controller.resolver_mut().set_params(&self.retuned)?;
-        self.params.clone_from(&self.retuned);
-        Ok(())
+        let (layout, controller) = (&self.layout, &mut self.controller);
+        retune_resolver(
+            &mut self.params,
+            &mut self.retuned,
+            |p| layout.resolver.read_gains(values, p),
+            |p| controller.resolver_mut().set_params(p),
+        )
     }
 
     fn write_outputs(&mut self, v: &mut Values) -> Result<()> {

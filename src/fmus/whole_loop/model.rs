@@ -58,6 +58,7 @@ use crate::control_loop::{
 use crate::error::{Error, Result};
 use crate::fmi::model::{put_f64, put_f64s, Model, StateReader};
 use crate::fmi::variables::Values;
+use crate::fmus::resolver_block::retune_resolver;
 use crate::planar::closed_loop::ControlTiming;
 use crate::planar::control::{ComputedTorqueConfig, Gains};
 use crate::planar::dynamics::{Disturbances, DynamicsParams, ModelScale};
@@ -393,14 +394,13 @@ impl Model for LoopModel {
 
     fn retune(&mut self, v: &Values) -> Result<()> {
         self.dist = disturbances(&self.layout, v);
-        self.retuned.clone_from(&self.cfg.params);
-        read_resolver_params(&self.layout, v, &mut self.retuned);
-        if self.retuned == self.cfg.params {
-            return Ok(());
-        }
-        self.plant.resolver_mut().set_params(&self.retuned)?;
-        self.cfg.params.clone_from(&self.retuned);
-        Ok(())
+        let (layout, plant) = (&self.layout, &mut self.plant);
+        retune_resolver(
+            &mut self.cfg.params,
+            &mut self.retuned,
+            |p| read_resolver_params(layout, v, p),
+            |p| plant.resolver_mut().set_params(p),
+        )
     }
 
     fn do_step(&mut self, v: &Values, target: f64) -> Result<()> {
