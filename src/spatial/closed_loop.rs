@@ -516,7 +516,7 @@ impl SpatialClosedLoopRun {
         t.extend(cmd.thrust());
         t.extend(&cmd.joint_torque);
         let werr = cmd.allocation.as_ref().map_or(0.0, |a| a.error.amax());
-        let track = cmd.error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        let track = cmd.largest_error();
         t.extend(&[
             werr,
             cmd.saturated_thrusters() as f64,

@@ -246,6 +246,12 @@ pub struct SpatialCommand {
 }
 
 impl SpatialCommand {
+    /// The largest entry of `|error|` (m or rad: the tracking error a host
+    /// watches).
+    pub fn largest_error(&self) -> f64 {
+        self.error.iter().fold(0.0f64, |m, e| m.max(e.abs()))
+    }
+
     /// Thrusters at a limit (0 without thrusters).
     pub fn saturated_thrusters(&self) -> usize {
         self.allocation

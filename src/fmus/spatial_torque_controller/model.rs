@@ -137,7 +137,7 @@ impl Model for SpatialTorqueControllerModel {
         self.outputs[..n].copy_from_slice(c.thrust());
         self.outputs[n..n + nj].copy_from_slice(&c.joint_torque);
         let werr = c.allocation.as_ref().map_or(0.0, |a| a.error.amax());
-        let track = c.error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        let track = c.largest_error();
         let (sat, clip) = (c.saturated_thrusters() as f64, c.clipped_joints() as f64);
         let d = self.controller.last_step().diagnostics;
         let tool = self.controller.tool_error(&cmd.position);
